@@ -39,6 +39,8 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
+
 TARGET_S = 300.0
 TARGET_SPEEDUP = 1.8
 
@@ -140,6 +142,9 @@ def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(
         res["full_set_measured_s"] = time.perf_counter() - t
         res["full_set_nonconverged"] = sum(int(ds.attrs["n_nonconverged"])
                                            for ds in out.values())
+        codes = np.concatenate([ds["status"].values.ravel() for ds in out.values()])
+        res["full_set_status_counts"] = {int(c): int(n) for c, n in
+                                         zip(*np.unique(codes, return_counts=True))}
     res["load_avg_after"] = os.getloadavg()
     res["provenance"] = provenance({"quick": quick, "full": full, "n_points": n_points,
                                     "repeat": repeat,
@@ -191,7 +196,8 @@ def main(argv=None):
     if "full_set_measured_s" in res:
         t = res["full_set_measured_s"]
         print(f"full set measured: {t:.0f} s = {t / 60:.1f} min "
-              f"({res['full_set_nonconverged']} of {res['solves_full_set']} not converged)")
+              f"({res['full_set_nonconverged']} of {res['solves_full_set']} not converged; "
+              f"solves per status code {res['full_set_status_counts']})")
     print(f"(load average after {res['load_avg_after'][0]:.2f})")
     return 0
 

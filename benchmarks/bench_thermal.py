@@ -3,7 +3,9 @@
 Run: ``python benchmarks/bench_thermal.py [--quick]``. Same profile (n = 5000, H = 0.7),
 same (v̄, F̄); λ* = 1e-6 W/(m K) as in the paper-like set-up, so that ΔT_flash/T0 spans
 1e-5 .. 0.1. Prints per-case times of `slide(isothermal=True)` and `slide(isothermal=False)`
-(both end to end, best of several) and their ratio; target: thermal <= 5x isothermal.
+(both end to end, best of 9 measured alternately) and their ratio; target: thermal <= 5x
+isothermal. "passes" are ring passes per solve (isothermal / thermal, the thermal count
+includes the isothermal start); "jumps" counts thermal force jumps (the window-edge search).
 """
 
 import argparse
@@ -19,13 +21,18 @@ from mdrflash.surface import self_affine_profiles
 TARGET = 5.0
 
 
-def best(fn, repeat):
-    t_best = np.inf
+def best_pair(fa, fb, repeat):
+    """Best-of-``repeat`` wall times of ``fa`` and ``fb``, measured alternately so that a
+    change of machine load affects both."""
+    ta = tb = np.inf
     for _ in range(repeat):
         t = time.perf_counter()
-        out = fn()
-        t_best = min(t_best, time.perf_counter() - t)
-    return t_best, out
+        out_a = fa()
+        ta = min(ta, time.perf_counter() - t)
+        t = time.perf_counter()
+        out_b = fb()
+        tb = min(tb, time.perf_counter() - t)
+    return ta, out_a, tb, out_b
 
 
 def main(argv=None):
@@ -38,29 +45,33 @@ def main(argv=None):
     mat = Material(1e6, 1e4, lambda_star=1e-6)
     cases = [(0.1, 0.5), (0.1, 50.0), (1.0, 0.5), (1.0, 5.0), (1.0, 50.0), (3.0, 5.0),
              (10.0, 0.5), (10.0, 5.0)]
-    rep = 2 if args.quick else 5
+    rep = 3 if args.quick else 9
     print(f"thermal vs isothermal solve, n={n}, H=0.7, lambda*=1e-6 W/(m K), {R} realisations")
     print(f"{'vbar':>6} {'Fbar':>6} {'iso':>9} {'thermal':>9} {'ratio':>6} {'passes':>11} "
-          f"{'flash/T0':>9} {'conv':>5}")
+          f"{'flash/T0 mean':>13} {'max':>8} {'conv':>5} {'jumps':>5}")
+    t_start = time.perf_counter()
     ratios = []
     for vb, fb in cases:
         slide(Z[:1], dx, mat, vbar=vb, Fbar=fb, isothermal=False, strict=False)  # warm-up
-        t_i, iso = best(lambda: slide(Z, dx, mat, vbar=vb, Fbar=fb), rep)
-        t_t, th = best(lambda: slide(Z, dx, mat, vbar=vb, Fbar=fb, isothermal=False,
-                                     strict=False), rep)
+        t_i, iso, t_t, th = best_pair(
+            lambda: slide(Z, dx, mat, vbar=vb, Fbar=fb),
+            lambda: slide(Z, dx, mat, vbar=vb, Fbar=fb, isothermal=False, strict=False), rep)
         ratio = t_t / t_i
         ratios.append(ratio)
-        flash = np.nanmean([r.dT_flash for r in th]) / mat.T0
+        flash = np.array([r.dT_flash for r in th]) / mat.T0
+        jumps = sum("thermal force jump" in r.status for r in th)
         p_i = np.mean([r.passes for r in iso])
         p_t = np.mean([r.passes for r in th])
         conv = sum(r.converged for r in th)
         print(f"{vb:6g} {fb:6g} {t_i/R*1e3:7.3f}ms {t_t/R*1e3:7.3f}ms {ratio:6.2f} "
-              f"{p_i:5.1f}/{p_t:5.1f} {flash:9.2e} {conv:>2d}/{R}")
+              f"{p_i:5.1f}/{p_t:5.1f} {np.nanmean(flash):13.2e} {np.nanmax(flash):8.2e} "
+              f"{conv:>2d}/{R} {jumps:>5d}")
     worst = max(ratios)
     print(f"worst ratio thermal/isothermal: {worst:.2f} (target <= {TARGET:g}) "
           f"{'PASS' if worst <= TARGET else 'MISS'}; median {np.median(ratios):.2f}")
-    prov = provenance(parameters=dict(n=n, realisations=R, cases=cases))
-    print(f"# mdrflash {prov['version']} commit {prov['git_commit']} {prov['created']}")
+    prov = provenance(parameters=dict(n=n, realisations=R, cases=cases, repeat=rep))
+    print(f"# mdrflash {prov['version']} commit {prov['git_commit']} {prov['created']}; "
+          f"benchmark wall time {time.perf_counter() - t_start:.1f} s")
     return 0
 
 

@@ -237,6 +237,79 @@ def solve_force_batch(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W, Fo, C,
         out[r, 5] = st
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _site_power(i, w, f, contact, ti, k, inv_dt, dissipated):
+    """Power of site ``i`` [W] (PHYSICS.md §3): contact ``f (w_i - w_{i+1})/dt`` (paper) or
+    ``k τ_i ((w_i - w_{i+1})/dt)²`` (dissipated); free ``k (w_{i+1}² - w_i²)/(2 dt)``.
+    Same formula as :func:`mdrflash.solver.site_power`."""
+    n = w.shape[0]
+    wu = w[i + 1] if i + 1 < n else w[0]
+    wi = w[i]
+    if contact[i]:
+        rate = (wi - wu) * inv_dt
+        return k * ti * rate * rate if dissipated else f[i] * rate
+    return k * (wu * wu - wi * wi) * (0.5 * inv_dt)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _phi_near1(theta, U):
+    """φ(θ) = θ exp(Ũ (1/θ - 1)); for |θ - 1| <= 1e-5 (almost every free site) from the
+    series ``ln φ = (1-Ũ)δ + (Ũ-1/2)δ² + (1/3-Ũ)δ³ + O(Ũ δ⁴)`` and a quartic for exp,
+    both truncated below 1e-18 for Ũ <= 40, instead of a libm call."""
+    d = theta - 1.0
+    if abs(d) <= 1e-5 and abs(U) <= 40.0:
+        L = d * ((1.0 - U) + d * ((U - 0.5) + d * (1.0 / 3.0 - U)))
+        return 1.0 + L * (1.0 + L * (0.5 + L * (1.0 / 6.0 + L * (1.0 / 24.0))))
+    return theta * math.exp(U * (1.0 / theta - 1.0))
+
+
+@njit(cache=True, nogil=True)
+def state_summary(z, dx, w, f, contact, theta, tau0, U, k, dt, dissipated, temps, inv_2lam_dx,
+                  T0, p, tau, T):
+    """Site arrays and scalar observables of a steady state, in one pass.
+
+    Fills ``tau`` (``τ0 φ(θ)``, or ``τ0`` where ``theta`` is empty), ``p``
+    (:func:`_site_power`) and, if ``temps``, ``T = T0 + p/(2 λ* dx)`` (Eq. 42;
+    ``inv_2lam_dx = 1/(2 λ* dx)``, 0 for λ* = inf) — or ``T = θ T0`` for a thermal state,
+    whose ``residual = max |θ T0 - T0 - p/(2 λ* dx)|/T0`` is then recomputed here from the
+    final arrays. Returns ``(n_contact, rms_slope, contact_slope, dT_mean, dT_flash,
+    residual)`` (NaN where undefined).
+    """
+    n = z.shape[0]
+    thermal = theta.shape[0] == n
+    inv_dt = 1.0 / dt  # products instead of divisions in the loop
+    nc = 0
+    g2 = 0.0
+    g2c = 0.0
+    dsum = 0.0
+    dmax = -np.inf
+    res = 0.0
+    for i in range(n):
+        ip = i + 1 if i + 1 < n else 0
+        ti = tau0 * _phi_near1(theta[i], U) if thermal else tau0
+        tau[i] = ti
+        dz = z[ip] - z[i]
+        if contact[i]:
+            nc += 1
+            g2c += dz * dz
+        pi = _site_power(i, w, f, contact, ti, k, inv_dt, dissipated)
+        p[i] = pi
+        g2 += dz * dz
+        if temps:
+            Ti = T0 + pi * inv_2lam_dx
+            if thermal:
+                res = max(res, abs(theta[i] * T0 - Ti))
+                Ti = theta[i] * T0
+            T[i] = Ti
+            dsum += Ti - T0
+            dmax = max(dmax, Ti - T0)
+    rms = math.sqrt(g2 / n) / dx
+    cs = math.sqrt(g2c / nc) / dx if nc > 0 else np.nan
+    if temps:
+        return nc, rms, cs, dsum / n, dmax, res / T0 if thermal else np.nan
+    return nc, rms, cs, np.nan, np.nan, np.nan
+
+
 # --------------------------------------------------------------------------------------
 # thermal coupling
 # --------------------------------------------------------------------------------------
@@ -248,12 +321,26 @@ def solve_force_batch(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W, Fo, C,
 #   free:    p = k u^2 (1 - exp(-2 x))/(2 dt) -> g_f(θ) = θ - 1 - c (1 - exp(-2 x0/φ)),
 #            c = cth k u^2/(2 dt)
 # For θ < U both g_c and g_f increase strictly (τ decreases with T), so each branch has at
-# most one root there; each is found by a bracketed, safeguarded Newton iteration.
+# most one root there; each is found by a bracketed, safeguarded Newton iteration — except
+# on weakly heated free sites (c <= c_fast, most of them), whose free root is a series in c
+# (_free_series), and where heating changes exp(-x) by less than 1e-17 (e = exp(-x0) to
+# rounding), which keep the pass's serial chain free of exponentials.
 
 THETA_MIN = 0.05   # T > 0.05 T0 (15 K at 300 K): below this no "positive" temperature is accepted
 THETA_MAX = 100.0  # T < 100 T0
 NEWTON_TOL = 1e-14
 STEP_LIN = 1e-8    # below this Newton step, finish with the step and first-order φ, e
+
+
+@njit(cache=True, nogil=True)
+def warm_start(w, f, contact, tau0, k, dt, dissipated, cth, th_max, theta):
+    """Temperatures ``θ = 1 + cth p`` of a state at uniform τ0 (the warm start of the
+    thermal solve), clipped to ``[2 THETA_MIN, th_max]``."""
+    inv_dt = 1.0 / dt
+    for i in range(w.shape[0]):
+        t = 1.0 + cth * _site_power(i, w, f, contact, tau0, k, inv_dt, dissipated)
+        theta[i] = min(max(t, 2.0 * THETA_MIN), th_max)
+    return theta
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -383,6 +470,56 @@ def _site(d, u, th0, x0, e0, U, cth_k_dt, paper):
     return th, ph, first, (ST_NO_TEMPERATURE if no_root else ST_INCONSISTENT), e
 
 
+FREE_SERIES_K = 1e-6  # free sites with c <= K/((1+Ũ)(1 + x0(1+Ũ))) use the series
+
+
+@njit(cache=True, nogil=True)
+def _free_series(x0, U):
+    """Series of the free-branch root for small ``c`` (weakly heated free sites).
+
+    With θ = 1 + δ, ``1 - 1/φ = A δ + B δ² + O(δ³)`` (``A = 1 - Ũ``,
+    ``B = Ũ - 1/2 - A²/2``), so ``1 - e² = g0 + g1 δ + g2 δ²`` with ``e0 = exp(-x0)``,
+    ``g0 = 1 - e0²``, ``g1 = -2 e0² x0 A``, ``g2 = -2 e0² x0 (B + x0 A²)``. Inverting
+    ``δ = c (1 - e²)`` gives ``δ = a1 c + a2 c² + a3 c³`` and ``e = e0 (1 + b1 c + b2 c²)``.
+    Below ``c_fast`` the dropped terms are below 1e-21 in δ and at rounding (2e-16) in
+    ``e`` for x0 in [1e-3, 100], Ũ in [0, 40] (checked against a 40-digit root in the
+    tests). Returns ``(c_fast, a1, a2, a3, b1, b2)``.
+    """
+    e02 = math.exp(-2.0 * x0)
+    A = 1.0 - U
+    B = U - 0.5 - 0.5 * A * A
+    g0 = 1.0 - e02
+    g1 = -2.0 * e02 * x0 * A
+    g2 = -2.0 * e02 * x0 * (B + x0 * A * A)
+    a1 = g0
+    a2 = g1 * g0
+    a3 = g1 * a2 + g2 * g0 * g0
+    b1 = x0 * A * a1
+    b2 = x0 * (A * a2 + B * a1 * a1) + 0.5 * b1 * b1
+    c_fast = FREE_SERIES_K / ((1.0 + abs(U)) * (1.0 + x0 * (1.0 + abs(U))))
+    return c_fast, a1, a2, a3, b1, b2
+
+
+@njit(cache=True, nogil=True)
+def _margins(d, u, th0, x0, U, cth_k_dt, paper):
+    """Contact margins ``min(d, d - u e)`` of a site on each branch's own temperature.
+
+    The contact branch is self-consistent iff its margin is ``>= 0``, the free branch iff
+    its margin is ``< 0``; inside a window without a self-consistent state the contact
+    margin is negative and the free margin non-negative. Both are smooth in ``z0`` between
+    status changes of the upstream sites, which the window-edge search uses. NaN where a
+    branch has no positive root.
+    """
+    cc = cth_k_dt * u * u * 0.5
+    a = 1.0 + (cth_k_dt * (d * d - u * u) * 0.5 if paper else 0.0)
+    b = cth_k_dt * (d - u) * (d - u) / x0
+    thc, phc, okc = _root_contact(a, b, U, th0)
+    thf, phf, ef, okf = _root_free(cc, x0, U, th0)
+    mc = min(d, d - u * math.exp(-x0 / phc)) if okc else np.nan
+    mf = min(d, d - u * ef) if okf else np.nan
+    return mc, mf
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _contact_thermal(d, u, su, th, ph, x0, U, cth_k_dt, paper, k, trap):
     """Force of a self-consistent contact site and its total derivative along the pass.
@@ -404,13 +541,30 @@ def _contact_thermal(d, u, su, th, ph, x0, U, cth_k_dt, paper, k, trap):
     return fi, dfi
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _store_free(i, wi, si, th, w, s, c, f, theta):
+    """Store a free site (deflection, dw/dz0, θ), flushing deflections below TINY; returns
+    the new upstream ``(w, dw/dz0)``."""
+    if wi < TINY:
+        wi = 0.0
+        si = 0.0
+    w[i] = wi
+    s[i] = si
+    c[i] = False
+    f[i] = 0.0
+    theta[i] = th
+    return wi, si
+
+
 @njit(cache=True, nogil=True)
-def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c):
+def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+                 probe=-1):
     """One exact steady pass at fixed ``z0`` with every site at its own temperature.
 
     ``theta`` holds the warm start on entry and the self-consistent θ on exit; ``s`` gets
-    the total derivative ``dw/dz0`` (thermal feedback included). Returns
-    ``(F, dF/dz0, Fx, n_clipped, status, bad_site)``.
+    the total derivative ``dw/dz0`` (thermal feedback included). At site ``probe`` (if
+    ``>= 0``) both branch margins of :func:`_margins` are evaluated as well. Returns
+    ``(F, dF/dz0, Fx, n_clipped, status, bad_site, margin_contact, margin_free)``.
     """
     n = z.shape[0]
     F = 0.0
@@ -419,6 +573,8 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
     nclip = 0
     status = 0
     bad = -1
+    mc = np.nan
+    mf = np.nan
     dm = z[m] + z0
     if dm <= 0.0:
         for i in range(n):
@@ -427,19 +583,54 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
             f[i] = 0.0
             c[i] = False
             theta[i] = 1.0
-        return 0.0, 0.0, 0.0, 0, 0, -1
+        return 0.0, 0.0, 0.0, 0, 0, -1, np.nan, np.nan
     w[m] = dm
     s[m] = 1.0
     c[m] = True
     wu = dm
     su = 1.0
     e0 = math.exp(-x0)
+    c_fast, a1, a2, a3, b1, b2 = _free_series(x0, U)
+    kc = 0.5 * cth_k_dt  # c = kc u²: the series in powers of u²
+    u2_fast = c_fast / kc if kc > 0.0 else np.inf
+    ba1 = a1 * kc
+    ba2 = a2 * kc * kc
+    ba3 = a3 * kc * kc * kc
+    be1 = e0 * b1 * kc
+    be2 = e0 * b2 * kc * kc
+    if kc > 0.0:
+        u2_cold = min(u2_fast, 1e-17 * e0 / (abs(be1) + u2_fast * abs(be2) + 1e-300))
+    else:
+        u2_cold = np.inf  # no heating (λ* = inf): every free site is the isothermal one
     i = m
     for _ in range(n - 1):
         i -= 1
         if i < 0:
             i = n - 1
         di = z[i] + z0
+        if i == probe:
+            mc, mf = _margins(di, wu, theta[i], x0, U, cth_k_dt, paper)
+        u2 = wu * wu
+        if u2 < 1e-290:
+            u2 = 0.0  # below 1e-145 m: keep u² out of subnormal (slow) arithmetic
+        if u2 <= u2_cold and di <= 0.0:
+            # heating changes e by less than 1e-17: e = e0 to rounding, the chain is one
+            # product as in the isothermal pass (θ still carries its O(c) rise)
+            wu, su = _store_free(i, e0 * wu, su * (e0 + 2.0 * u2 * be1),
+                                 1.0 + u2 * (ba1 + u2 * ba2), w, s, c, f, theta)
+            continue
+        if u2 <= u2_fast:
+            # weakly heated site: the free branch's root as a series in c = K u²
+            # (_free_series), no exponential on the serial chain; used when the free
+            # branch is the one _site would select (d below both the cold and the heated
+            # free deflection), otherwise the full site solve below decides
+            e = e0 + u2 * (be1 + u2 * be2)
+            wi = e * wu
+            if di < wi and di < wu * e0 or di <= 0.0:
+                wu, su = _store_free(i, wi, su * (e + 2.0 * u2 * (be1 + 2.0 * u2 * be2)),
+                                     1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3)), w, s, c, f,
+                                     theta)
+                continue
         th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, U, cth_k_dt, paper)
         if st != 0 and status == 0:
             status = st
@@ -493,33 +684,110 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
     F += fi
     dF += dfi
     Fx += fi * slope[m]
-    return F, dF, Fx, nclip, status, bad
+    return F, dF, Fx, nclip, status, bad, mc, mf
 
 
-EDGE_BISECTIONS = 20  # edge of the window located to 2^-20 of the initial bracket
+EDGE_REL = 2.0 ** -20  # window edge located to 2^-20 of the initial bracket
+EDGE_MAXPASS = 100     # pass budget of one edge search (a safety net; ~5-25 are used)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _branch_margin(contact, mc, mf):
+    """Margin of the tracked branch, signed so that ``>= 0`` means self-consistent."""
+    return mc if contact else -mf - 1e-300
 
 
 @njit(cache=True, nogil=True)
-def _consistent_side(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, theta, w, s, f, c):
-    """Bisection between a self-consistent indentation ``zc`` and an inconsistent ``zi``.
+def _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, probe, known_i, mci, mfi,
+          f_stop, theta, w, s, f, c):
+    """Edge of a window of indentations without a self-consistent thermal state.
 
-    Returns ``(z_edge, passes)``: the self-consistent end of the final bracket, i.e. the
-    self-consistent state nearest to the window of indentations with no self-consistent
-    thermal state.
+    ``zc`` is self-consistent, ``zi`` is not, ``probe`` is the site that fails at ``zi``
+    (its margins there are ``mci, mfi`` if ``known_i``, else ``zi`` is evaluated again).
+    The bracket is narrowed by the pass status alone, as in bisection, so the result is
+    always a self-consistent state next to an inconsistent one. Trial points come from the
+    Illinois form of regula falsi on the margin (:func:`_margins`) of the site that fails at
+    the inconsistent end, on the branch it has at the consistent end: that margin is smooth
+    in ``z0`` and changes sign at the edge. When another site starts to fail, the probe
+    moves to it and bisection is used until its margins are known at both ends; bisection
+    also whenever regula falsi has not halved the bracket in three steps. Stops when the
+    bracket is ``EDGE_REL`` of its initial width, or (``pruned``) as soon as an
+    inconsistent trial has a force ``>= f_stop``.
+
+    Returns ``(z_c, F_c, z_i, passes, mc_i, mf_i, branch, pruned)``: the final
+    self-consistent end and its force, the inconsistent end, the probe's margins there and
+    its branch at ``z_c`` (True: contact).
     """
-    passes = 0
-    for _ in range(EDGE_BISECTIONS):
-        mid = 0.5 * (zc + zi)
-        if mid == zc or mid == zi:
-            break
-        st = thermal_pass(z, slope, mid, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f,
-                          c)[4]
+    passes = 1
+    r = thermal_pass(z, slope, zc, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+                     probe)
+    Fc = r[0]
+    mcc, mfc = r[6], r[7]
+    brc = c[probe] if probe >= 0 else False
+    pc = probe
+    pi = probe if known_i else -2
+    if not known_i:
+        r = thermal_pass(z, slope, zi, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+                         probe)
         passes += 1
-        if st == 0:
-            zc = mid
+        if r[5] == probe:
+            mci, mfi = r[6], r[7]
+            pi = probe
+        elif r[5] >= 0:
+            probe = r[5]
+    tol = EDGE_REL * abs(zi - zc)
+    side = 0
+    slow = 0
+    width_ref = abs(zi - zc)
+    while abs(zi - zc) > tol and passes < EDGE_MAXPASS:
+        lo = min(zc, zi)
+        hi = max(zc, zi)
+        gc = _branch_margin(brc, mcc, mfc)
+        gi = _branch_margin(brc, mci, mfi)
+        regula = pc == probe and pi == probe and gc >= 0.0 and gi < 0.0 and slow < 3
+        if regula:
+            x = zc - gc * (zi - zc) / (gi - gc)
+            x = min(max(x, lo + 0.5 * tol), hi - 0.5 * tol)
+            slow += 1
         else:
-            zi = mid
-    return zc, passes
+            x = 0.5 * (zc + zi)
+            side = 0
+            slow = 0
+            width_ref = hi - lo
+        if x <= lo or x >= hi:
+            break
+        r = thermal_pass(z, slope, x, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+                         probe)
+        passes += 1
+        if r[4] == 0:
+            zc = x
+            Fc = r[0]
+            mcc, mfc = r[6], r[7]
+            brc = c[probe] if probe >= 0 else False
+            pc = probe
+            if side == 1:
+                mci *= 0.5  # Illinois: the same end kept twice, halve its margin
+                mfi *= 0.5
+            side = 1
+        else:
+            if r[0] >= f_stop:
+                return zc, Fc, x, passes, r[6], r[7], brc, True
+            zi = x
+            if r[5] != probe:
+                probe = r[5]  # another site decides this edge: follow it
+                pi = -2
+                side = 0
+            else:
+                mci, mfi = r[6], r[7]
+                pi = probe
+                if side == -1:
+                    mcc *= 0.5
+                    mfc *= 0.5
+                side = -1
+        if abs(zi - zc) <= 0.5 * width_ref:
+            slow = 0
+            width_ref = abs(zi - zc)
+    return zc, Fc, zi, passes, mci, mfi, brc, False
 
 
 @njit(cache=True, nogil=True)
@@ -532,23 +800,29 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
 
     Where the search ends in a window of indentations without a self-consistent state (a
     grazing site whose contact status flips with its own temperature: the thermal form of
-    the force jump), the self-consistent states at both edges of the window are found by
-    bisection and the one whose force is nearer the target is returned with status
-    ``ST_THERMAL_JUMP`` (its force residual tells how far).
+    the force jump), the self-consistent state at the window's lower edge is located
+    (:func:`_edge`), then the upper one, and the one whose force is nearer the target is
+    returned with status ``ST_THERMAL_JUMP`` (its force residual tells how far). As the
+    Newton bracket does, this takes the pass force to increase with ``z0`` (inconsistent
+    passes included): the upper edge is not searched further once a pass below it exceeds
+    the target by more than the lower edge falls short.
 
     Returns ``(z0, F, Fx, n_clipped, passes, status, bad_site)``.
     """
     lo = -z[m]
     Flo = 0.0
     z0 = z0_start
-    F, dF, Fx, ncl, st, bad = thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper,
-                                           theta, w, s, f, c)
+    F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt,
+                                                   paper, theta, w, s, f, c)
+    probe = -1
     passes = 1
     if st == ST_NO_TEMPERATURE:
         return z0, F, Fx, ncl, passes, st, bad
     tol = rtol * FN
     hi = np.inf
     Fhi = np.inf
+    span = z[m] - np.min(z)  # peak-to-valley height: the scale of z0
+    grow = 1e-6 * span
     lo_c = lo  # nearest self-consistent indentations below / above the target
     hi_c = np.inf
     step1 = np.inf
@@ -573,19 +847,28 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
             Fhi = F
         if hi < np.inf and hi - lo <= 4.0 * 2.220446049250313e-16 * max(abs(lo), abs(hi)):
             z0 = lo if FN - Flo < Fhi - FN else hi
-            F, dF, Fx, ncl, st, bad = thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt,
-                                                   paper, theta, w, s, f, c)
+            probe = bad
+            F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, U,
+                                                           cth_k_dt, paper, theta, w, s, f, c,
+                                                           probe)
             passes += 1
             if st == 0:
                 return z0, F, Fx, ncl, passes, ST_JUMP, bad
             collapsed = True
             break
         znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+        if hi == np.inf and znew - z0 <= 1e-12 * span:
+            # no upper bracket yet and no progress (a huge thermal slope dF/dz0 near the
+            # end of a site's monotone range makes Newton's step vanish): expand upwards
+            znew = z0 + grow
+            grow *= 2.0
         step2 = step1
         step1 = abs(znew - z0)
         z0 = znew
-        F, dF, Fx, ncl, st, bad = thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt,
-                                               paper, theta, w, s, f, c)
+        probe = bad  # margins of the last failing site, for the edge search
+        F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, U,
+                                                       cth_k_dt, paper, theta, w, s, f, c,
+                                                       probe)
         passes += 1
         if st == ST_NO_TEMPERATURE:
             return z0, F, Fx, ncl, passes, st, bad
@@ -597,42 +880,82 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
     # inside a window without a self-consistent state: find its self-consistent edges
     zstar = z0
     bad_star = bad
-    za, extra = _consistent_side(z, slope, m, k, trap, x0, U, cth_k_dt, paper, lo_c, zstar,
-                                 theta, w, s, f, c)
+    Fstar = F
+    known = probe == bad_star and probe >= 0
+    za, Fa, zai, extra, mca, mfa, br_lo, _ = _edge(z, slope, m, k, trap, x0, U, cth_k_dt,
+                                                   paper, lo_c, zstar, bad_star, known, mc,
+                                                   mf, np.inf, theta, w, s, f, c)
     passes += extra
-    if hi_c == np.inf:
-        # no self-consistent state above seen yet: step up until one is found
-        stepz = 1e-9 * (abs(zstar) + abs(zstar - lo_c))
-        for _ in range(60):
-            cand = zstar + stepz
-            st2 = thermal_pass(z, slope, cand, m, k, trap, x0, U, cth_k_dt, paper, theta, w,
-                               s, f, c)[4]
-            passes += 1
-            if st2 == 0:
-                hi_c = cand
-                break
-            stepz *= 2.0
-    Fa, dF, Fxa, ncla, sta, bada = thermal_pass(z, slope, za, m, k, trap, x0, U, cth_k_dt,
-                                                paper, theta, w, s, f, c)
-    passes += 1
+    f_stop = FN + (FN - Fa)  # an upper state at or beyond this force is not nearer
     zb = np.inf
     Fb = np.inf
-    if hi_c < np.inf:
-        zb, extra = _consistent_side(z, slope, m, k, trap, x0, U, cth_k_dt, paper, hi_c,
-                                     zstar, theta, w, s, f, c)
-        passes += extra
-        Fb = thermal_pass(z, slope, zb, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f,
-                          c)[0]
-        passes += 1
-    if sta == 0 and (abs(Fa - FN) <= abs(Fb - FN)):
-        zfin = za
-    elif zb < np.inf:
-        zfin = zb
+    pruned = Fstar >= f_stop
+    if hi_c == np.inf and not pruned:
+        # no self-consistent state above seen yet: step up, guided by a linear extrapolation
+        # of the probe's other-branch margin (which changes sign at the upper edge), with
+        # steps at least doubling so that the search always ends
+        if not known:
+            r = thermal_pass(z, slope, zstar, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s,
+                             f, c, bad_star)
+            passes += 1
+            mc, mf = r[6], r[7]
+        z_in = zstar
+        g_in = _branch_margin(not br_lo, mc, mf)
+        z_pr = zai
+        g_pr = _branch_margin(not br_lo, mca, mfa)
+        probe_up = bad_star
+        step = 0.5e-9 * (abs(zstar) + abs(zstar - lo_c))
+        for _ in range(60):
+            step *= 2.0
+            if g_pr != g_in and z_in != z_pr and g_in < 0.0:
+                ze = z_in - g_in * (z_in - z_pr) / (g_in - g_pr)
+                if ze > z_in and 1.5 * (ze - z_in) > step:
+                    step = 1.5 * (ze - z_in)
+            cand = z_in + step
+            r = thermal_pass(z, slope, cand, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s,
+                             f, c, probe_up)
+            passes += 1
+            if r[4] == 0:
+                hi_c = cand
+                break
+            if r[0] >= f_stop:
+                pruned = True
+                break
+            z_pr = z_in
+            g_pr = g_in
+            z_in = cand
+            g_in = _branch_margin(not br_lo, r[6], r[7])
+            probe_up = r[5]
+        zbi = z_in
+        known_up = False
     else:
-        return zstar, F, Fx, ncl, passes, ST_INCONSISTENT, bad_star
-    F, dF, Fx, ncl, st, bad = thermal_pass(z, slope, zfin, m, k, trap, x0, U, cth_k_dt, paper,
-                                           theta, w, s, f, c)
-    passes += 1
-    if st != 0:
-        return zstar, F, Fx, ncl, passes, ST_INCONSISTENT, bad_star
-    return zfin, F, Fx, ncl, passes, ST_THERMAL_JUMP, bad_star
+        zbi = zstar
+        probe_up = bad_star
+        known_up = known
+    if hi_c < np.inf and not pruned:
+        zb, Fb, _, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper,
+                                                  hi_c, zbi, probe_up, known_up and
+                                                  zbi == zstar, mc, mf, f_stop, theta, w, s,
+                                                  f, c)
+        passes += extra
+        if pruned:
+            zb = np.inf
+            Fb = np.inf
+    if abs(Fa - FN) <= abs(Fb - FN):
+        zfin = za
+        away = -1.0
+    else:
+        zfin = zb
+        away = 1.0
+    # At the edge the status is decided by margins at rounding level, which the warm start
+    # can tip: if the chosen end comes out inconsistent now, step away from the window.
+    dz = 4.0 * 2.220446049250313e-16 * (abs(zfin) + abs(zstar - lo_c))
+    for _ in range(40):
+        F, dF, Fx, ncl, st, bad, _, _ = thermal_pass(z, slope, zfin, m, k, trap, x0, U,
+                                                     cth_k_dt, paper, theta, w, s, f, c)
+        passes += 1
+        if st == 0:
+            return zfin, F, Fx, ncl, passes, ST_THERMAL_JUMP, bad_star
+        zfin += away * dz
+        dz *= 4.0
+    return zstar, F, Fx, ncl, passes, ST_INCONSISTENT, bad_star

@@ -322,13 +322,13 @@ def _thermal_row(z, slope, m, z0_iso, FN, ctx, w, s, f, c):
     x0 = 1.0 / ctx.vbar
     paper = ctx.power == "paper"
     # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
-    p_iso = site_power(w, f, c > 0.5, ctx.tau0, ctx.k, ctx.dt, ctx.power)
-    theta = np.clip(1.0 + cth * p_iso, 2 * kernels.THETA_MIN, min(mat.activation, 10.0)
-                    if mat.activation > 1 else 10.0)
+    theta = kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated",
+                               cth, min(mat.activation, 10.0) if mat.activation > 1 else 10.0,
+                               np.empty(z.shape[0]))
     if FN is None:
-        F, _, Fx, ncl, st, bad = kernels.thermal_pass(z, slope, z0_iso, m, ctx.k, ctx.trap, x0,
-                                                      mat.activation, cth_k_dt, paper, theta,
-                                                      w, s, f, c)
+        F, _, Fx, ncl, st, bad, _, _ = kernels.thermal_pass(
+            z, slope, z0_iso, m, ctx.k, ctx.trap, x0, mat.activation, cth_k_dt, paper, theta,
+            w, s, f, c)
         return theta, z0_iso, F, Fx, ncl, 1, st, bad
     z0, F, Fx, ncl, passes, st, bad = kernels.solve_force_thermal(
         z, slope, m, ctx.k, ctx.trap, x0, mat.activation, cth_k_dt, paper, FN, z0_iso,
@@ -370,25 +370,22 @@ def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx)
     w = w.copy()
     f = f.copy()
     contact = contact.copy()
-    if theta is not None:
-        tau = ctx.tau0 * theta * np.exp(mat.activation * (1.0 / theta - 1.0))
+    lam = mat.lambda_star
+    p = np.empty(n)
+    tau = np.empty(n)
+    T = np.empty(n) if lam is not None else None
+    nc, rms, cs, dT_mean, dT_flash, residual = kernels.state_summary(
+        z, ctx.dx, w, f, contact, theta if theta is not None else np.empty(0), ctx.tau0,
+        mat.activation, ctx.k, dt, ctx.power == "dissipated", T is not None,
+        1.0 / (2.0 * lam * ctx.dx) if T is not None else 0.0, mat.T0, p, tau,
+        T if T is not None else np.empty(0))
+    nc = int(nc)
+    if T is None:
+        dT_mean = dT_flash = residual = None
     else:
-        tau = np.full(n, ctx.tau0)
-    p = site_power(w, f, contact, tau, ctx.k, dt, ctx.power)
-    T = None
-    dT_mean = dT_flash = residual = None
-    if mat.lambda_star is not None:
-        T = mat.T0 + p / (2.0 * mat.lambda_star * ctx.dx)
-        if theta is not None:
-            residual = float(np.max(np.abs(theta * mat.T0 - T)) / mat.T0)
-            T = theta * mat.T0
-        dT = T - mat.T0
-        dT_mean = float(dT.mean())
-        dT_flash = float(dT.max())
-    nc = int(contact.sum())
-    g = (np.roll(z, -1) - z) / ctx.dx
-    rms = float(np.sqrt(np.mean(g * g)))
-    cs = float(np.sqrt(np.mean(g[contact] ** 2))) if nc else float("nan")
+        dT_mean = float(dT_mean)
+        dT_flash = float(dT_flash)
+        residual = float(residual) if theta is not None else None
     mu = Fx / F if F > 0 else float("nan")
     ptot = float(p.sum())
     e_res = (Fx * ctx.v0 - ptot) / (Fx * ctx.v0) if Fx != 0 else float("nan")

@@ -311,3 +311,186 @@ def test_strong_coupling_outside_monotone_range_does_not_crash(hurst, r, vb):
     assert not res.converged and res.status  # flagged either way
     if res.force_residual is not None and math.isfinite(res.mu):
         assert res.residual <= 1e-12
+
+
+def _free_root_precise(c, x0, U):
+    """δ = θ - 1 of the free branch, δ = c (1 - exp(-2 x0/φ(1+δ))), in the expm1/log1p form
+    (independent of the kernel's Newton and series)."""
+    from scipy.optimize import brentq
+
+    def lnphi(d):
+        return math.log1p(d) - U * d / (1.0 + d)
+
+    def g(d):
+        return d + c * math.expm1(-2.0 * x0 * math.exp(-lnphi(d)))
+
+    d = brentq(g, 0.0, c, xtol=1e-300, rtol=4 * 2.220446049250313e-16, maxiter=500)
+    return d, math.exp(-x0 * math.exp(-lnphi(d)))
+
+
+@pytest.mark.parametrize("x0", [1e-3, 0.1, 0.5, 1.0, 10.0, 100.0])
+@pytest.mark.parametrize("U", [0.0, 1.0, 8.67, 20.0, 40.0])
+def test_free_series_matches_precise_root(x0, U):
+    """The weakly heated free site (c <= c_fast) is solved by a series in c; it must equal
+    the root of the free-branch equation to rounding: θ to 1e-16 (absolute, θ ~ 1), the
+    relaxation factor e = exp(-dt/τ) to rounding, 4e-16 (1 + x0) relative (the exponent
+    x0/φ carries a relative rounding error, i.e. an absolute one ∝ x0)."""
+    c_fast, a1, a2, a3, b1, b2 = kernels._free_series(x0, U)
+    e0 = math.exp(-x0)
+    for frac in (1.0, 0.3, 1e-3, 1e-9):
+        c = c_fast * frac
+        d_s = c * (a1 + c * (a2 + c * a3))
+        e_s = e0 * (1.0 + c * (b1 + c * b2))
+        d_x, e_x = _free_root_precise(c, x0, U)
+        assert abs(d_s - d_x) <= 1e-16 and abs(d_s - d_x) <= 1e-12 * d_x
+        assert abs(e_s / e_x - 1.0) <= 4e-16 * (1.0 + x0)
+
+
+@pytest.mark.parametrize("power", ["paper", "dissipated"])
+@pytest.mark.parametrize("vbar,Fbar", [(0.1, 0.5), (1.0, 5.0), (10.0, 0.5)])
+def test_free_sites_solve_their_equation_to_rounding(power, vbar, Fbar, profile07):
+    """Every free site satisfies θ - 1 = c (1 - e²), c = k u²/(2 dt 2 λ* dx T0),
+    e = exp(-dt/τ(θ)): to 4e-16 where the series is used (c <= c_fast, most free sites),
+    to the Newton tolerance 1e-14 elsewhere."""
+    mt = mat(1e-6)
+    r = m.slide(profile07, DX, mt, vbar=vbar, Fbar=Fbar, isothermal=False, power=power)
+    assert r.converged
+    dt = DX / r.velocity
+    u = np.roll(r.w, -1)
+    free = ~r.contact
+    c = mt.stiffness(DX) * u ** 2 / (2 * dt) / (2 * mt.lambda_star * DX * T0)
+    theta = r.T / T0
+    g = (theta - 1.0) + c * np.expm1(-2.0 * dt / r.tau)
+    series = free & (c <= kernels._free_series(1 / vbar, mt.activation)[0])
+    assert series.sum() >= 0.9 * free.sum()
+    assert np.max(np.abs(g[series])) <= 4e-16
+    assert np.max(np.abs(g[free])) <= 1e-14
+    # and the deflection is the relaxed upstream one at the site's own τ (flushed below TINY)
+    wf = u * np.exp(-dt / r.tau)
+    # (relative rounding of e grows with x0 = dt/τ0 = 1/vbar, as in the series test)
+    assert np.allclose(r.w[free], wf[free], rtol=1e-15 * (1 + 1 / vbar), atol=kernels.TINY)
+
+
+@pytest.mark.parametrize("power", ["paper", "dissipated"])
+def test_site_power_kernel_matches_numpy_formula(power):
+    """The one-pass summary kernel (τ, p, T, residual, slopes) equals the NumPy formulas,
+    and the warm start is 1 + p/(2 λ* dx T0) at uniform τ0."""
+    rng = np.random.default_rng(4)
+    n = 257
+    w = rng.random(n) * 1e-6
+    f = rng.random(n)
+    contact = rng.random(n) < 0.4
+    k, dt = 2.0, 1e-5
+    z = rng.standard_normal(n) * 1e-6
+    theta = 1 + rng.random(n) * 1e-2
+    U, tau0, T0_, lam = 8.67, 1e-2, 300.0, 1e-6
+    p, tt, T = np.empty(n), np.empty(n), np.empty(n)
+    nc, rms, cs, dTm, dTf, res = kernels.state_summary(
+        z, DX, w, f, contact, theta, tau0, U, k, dt, power == "dissipated", True,
+        1 / (2 * lam * DX), T0_, p, tt, T)
+    tau_ref = tau0 * theta * np.exp(U * (1 / theta - 1))
+    p_ref = m.solver.site_power(w, f, contact, tau_ref, k, dt, power)
+    g = (np.roll(z, -1) - z) / DX
+    assert np.allclose(tt, tau_ref, rtol=1e-15, atol=0)
+    assert np.allclose(p, p_ref, rtol=1e-14, atol=0)
+    assert np.array_equal(T, theta * T0_)
+    assert nc == contact.sum()
+    assert math.isclose(rms, np.sqrt(np.mean(g * g)), rel_tol=1e-13)
+    assert math.isclose(cs, np.sqrt(np.mean(g[contact] ** 2)), rel_tol=1e-13)
+    assert math.isclose(dTm, np.mean(theta * T0_ - T0_), rel_tol=1e-12)
+    assert dTf == np.max(theta * T0_ - T0_)
+    assert math.isclose(res, np.max(np.abs(theta * T0_ - T0_ - p_ref / (2 * lam * DX))) / T0_,
+                        rel_tol=1e-10)
+    th0 = kernels.warm_start(w, f, contact, tau0, k, dt, power == "dissipated",
+                             1 / (2 * lam * DX * T0_), 10.0, np.empty(n))
+    p0 = m.solver.site_power(w, f, contact, tau0, k, dt, power)
+    assert np.allclose(th0, np.clip(1 + p0 / (2 * lam * DX * T0_), 0.1, 10.0), rtol=1e-15,
+                       atol=0)
+
+
+def _dc(zr, vb, z0):
+    r = m.slide(zr, DX, mat(1e-6), vbar=vb, indentation=z0, isothermal=False, strict=False)
+    return r.converged, r.normal_force
+
+
+@pytest.mark.parametrize("vb,Fb,rows", [(3.0, 5.0, range(20)), (10.0, 5.0, range(7))])
+def test_thermal_force_jump_is_the_nearer_window_edge(vb, Fb, rows):
+    """Brute force with displacement control only: the returned state of a thermal force
+    jump lies at the edge of a window without self-consistent states (a state at most
+    1e-5 h further toward the target is not self-consistent), the target force lies inside
+    that window, and the self-consistent state at the window's far edge (found by geometric
+    stepping and 60 bisections on the status) is not nearer to the target."""
+    Z = m.self_affine_profiles(5000, DX, H_RMS, 0.7, 20, seed=1)[list(rows)]
+    rs = m.slide(Z, DX, mat(1e-6), vbar=vb, Fbar=Fb, isothermal=False, strict=False)
+    jumps = [(r, zr) for r, zr in zip(rs, Z) if "thermal force jump" in r.status]
+    assert len(jumps) >= 2
+    for r, zr in jumps:
+        FN = r.normal_force / (1.0 + r.force_residual)
+        side = 1.0 if r.normal_force < FN else -1.0  # direction of the target
+        z_ret = r.indentation
+        assert _dc(zr, vb, z_ret)[0]
+        probes = [(j, _dc(zr, vb, z_ret + side * H_RMS * 10.0 ** -j)[0]) for j in range(5, 15)]
+        inside = [j for j, ok in probes if not ok]
+        assert inside  # an inconsistent state right next to it: a window edge
+        # far edge: from inside the window step across it, then bisect on the status
+        z_in = z_ret + side * H_RMS * 10.0 ** -inside[0]
+        step, z_out = abs(z_in - z_ret), None
+        while step < 10 * H_RMS:
+            step *= 2.0
+            if _dc(zr, vb, z_ret + side * step)[0]:
+                z_out = z_ret + side * step
+                break
+            z_in = z_ret + side * step
+        if z_out is None:
+            continue  # no self-consistent state within 10 h beyond the window
+        for _ in range(60):
+            mid = 0.5 * (z_in + z_out)
+            if _dc(zr, vb, mid)[0]:
+                z_out = mid
+            else:
+                z_in = mid
+        F_other = _dc(zr, vb, z_out)[1]
+        assert (r.normal_force - FN) * (F_other - FN) < 0  # the target lies in the window
+        assert abs(r.normal_force - FN) <= abs(F_other - FN) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("U", [0.0, 1.0, 8.67, 40.0])
+def test_phi_series_near_one(U):
+    """τ/τ0 = φ(θ) of the result arrays: within 1e-5 of θ = 1 the series equals the
+    log1p form of the exponential to 2 ulp; beyond, the exponential's own rounding
+    (∝ the size of its argument, ~Ũ ulp) applies."""
+    for d in (0.0, 1e-16, -3e-12, 1e-9, 4e-7, -9.99e-6, 1e-5, 2e-5, 0.1, -0.2):
+        th = 1.0 + d
+        dd = th - 1.0
+        exact = math.exp(math.log1p(dd) - U * dd / th)
+        tol = 4.5e-16 if abs(dd) <= 1e-5 else 2.3e-16 * (2.0 + U)
+        assert abs(kernels._phi_near1(th, U) / exact - 1.0) <= tol
+
+
+def test_regression_vanishing_newton_step_without_upper_bracket():
+    """Regression (paper sweep, H = 0, v̄ = 10, F̄ = 0.5, realisation 2: 308 such solves hit
+    the iteration limit): a huge thermal slope dF/dz0 made Newton's step vanish while no
+    upper bracket existed, so z0 never moved. The search now expands upwards; the state
+    converges (F(z0) is not monotone here: thermal softening lowers Σf as z0 grows)."""
+    from mdrflash.surface import realisation_rng
+    z = m.self_affine_profile(5000, DX, H_RMS, 0.0, rng=realisation_rng(1, 2))
+    r = m.slide(z, DX, mat(1e-6), vbar=10.0, Fbar=0.5, isothermal=False, strict=False)
+    assert r.converged and abs(r.force_residual) <= 1e-10 and r.residual <= 1e-12
+    assert r.passes < 60
+
+
+def test_regression_window_edge_decided_at_rounding_level():
+    """Regression (found by the paper sweep while the margin-guided edge search was
+    written: H = 0.7, v̄ = 10^-0.4, F̄ = 3.15, realisation 27, and 31 more): the chosen
+    window edge was self-consistent when found but not when evaluated again from another
+    warm start (its margins are at rounding level), and the solve ended with "no
+    self-consistent contact state". It now steps off the window and returns the flagged
+    jump state."""
+    from mdrflash.surface import realisation_rng
+    z = m.self_affine_profile(5000, DX, H_RMS, 0.7, rng=realisation_rng(1, 27))
+    vb = 0.398107170553  # the sweep's grid value, as written to its file
+    r = m.slide(z, DX, mat(1e-6), vbar=vb, Fbar=3.1547867224, isothermal=False, strict=False)
+    assert "thermal force jump" in r.status and abs(r.force_residual) <= 1e-3
+    assert r.residual <= 1e-12
+    dc = m.slide(z, DX, mat(1e-6), vbar=vb, indentation=r.indentation, isothermal=False)
+    assert dc.converged and abs(dc.normal_force - r.normal_force) <= 1e-12 * r.normal_force
