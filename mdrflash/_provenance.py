@@ -38,6 +38,55 @@ def _git_commit(where):
         return "unknown"
 
 
+#: the modules whose code determines a solve's numbers; with the parts of sweep.py that turn
+#: a point into solves and results (:data:`SWEEP_PARTS`) they make up :func:`solver_fingerprint`
+SOLVER_FILES = ("kernels.py", "solver.py", "surface.py", "material.py")
+SWEEP_PARTS = ("VARIABLES", "material_for", "solve_chunk", "_status_code")
+
+
+@functools.lru_cache(maxsize=1)
+def solver_fingerprint():
+    """SHA-256 of the solver's source: :data:`SOLVER_FILES` and :data:`SWEEP_PARTS` as
+    written in sweep.py.
+
+    Two runs with the same fingerprint compute the same numbers for the same inputs; sweep
+    checkpoints and the validation report's cached sweeps are reused only under the same
+    fingerprint (a commit hash is not enough: it changes with every edit anywhere, and a
+    dirty work tree hides edits)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in SOLVER_FILES:
+        h.update(name.encode())
+        with open(os.path.join(_PKG_DIR, name), "rb") as fh:
+            h.update(fh.read())
+    for part in _top_level_sources("sweep.py", SWEEP_PARTS):
+        h.update(part.encode())
+    return h.hexdigest()
+
+
+def _top_level_sources(filename, names):
+    """Source text of top-level functions / assignments as written in the package's file
+    (read from the file, so that a function replaced at run time, e.g. by a test harness,
+    does not count), in the order of ``names``."""
+    import ast
+
+    with open(os.path.join(_PKG_DIR, filename), encoding="utf-8") as fh:
+        text = fh.read()
+    found = {}
+    for node in ast.parse(text).body:
+        if isinstance(node, ast.FunctionDef):
+            found[node.name] = node
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for t in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+                if isinstance(t, ast.Name):
+                    found[t.id] = node
+    missing = [n for n in names if n not in found]
+    if missing:
+        raise LookupError(f"{missing} not found in {filename}")
+    return [ast.get_source_segment(text, found[n]) for n in names]
+
+
 def provenance(parameters=None, timings=None):
     """A dict recording version, commit, command line, host, time, parameters and timings."""
     return {

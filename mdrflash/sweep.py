@@ -458,8 +458,8 @@ class SweepConfig:
     def config_hash(self):
         """SHA-256 of everything that determines the numbers (``name`` excluded).
 
-        The package version is included; code changes within one version are not detected
-        (use ``resume=False`` after changing the solver).
+        The package version is included; the solver's code is not (checkpoints record
+        :func:`mdrflash._provenance.solver_fingerprint` and are refused under another one).
         """
         from ._provenance import package_version
         d = self.to_dict()
@@ -790,7 +790,7 @@ def _chunk_path(job, tid):
 
 def _prepare_chunks(job, resume):
     """Create or check the manifest; load finished chunks into the job's arrays."""
-    from ._provenance import git_commit, package_version
+    from ._provenance import git_commit, package_version, solver_fingerprint
     d = job.chunk_dir
     manifest = os.path.join(d, "manifest.json")
     if not resume and os.path.isdir(d):
@@ -807,13 +807,21 @@ def _prepare_chunks(job, resume):
                 f"checkpoint directory {d} was written for a different sweep configuration or "
                 f"chunk layout (hash {str(old.get('config_hash'))[:12]} != {job.hash[:12]}); "
                 "remove it or restart with resume=False (--restart) to discard it")
+        if old.get("solver_fingerprint") != solver_fingerprint():
+            raise ParameterError(
+                f"checkpoint directory {d} was computed by other solver code (commit "
+                f"{old.get('git_commit')}, solver fingerprint "
+                f"{str(old.get('solver_fingerprint'))[:12]}; now {git_commit()}, "
+                f"{solver_fingerprint()[:12]}): resuming would mix numbers of two solvers; "
+                "restart with resume=False (--restart) to discard it")
         if old.get("git_commit") != git_commit():
-            log.warning("%s: resuming checkpoints written by commit %s with commit %s",
-                        job.config.name, old.get("git_commit"), git_commit())
+            log.info("%s: resuming checkpoints written by commit %s with commit %s (same "
+                     "solver code)", job.config.name, old.get("git_commit"), git_commit())
     else:
         body = {"config_hash": job.hash, "config": job.config.to_dict(),
                 "chunk_realisations": job.chunk, "n_tasks": len(job.tasks),
-                "version": package_version(), "git_commit": git_commit()}
+                "version": package_version(), "git_commit": git_commit(),
+                "solver_fingerprint": solver_fingerprint()}
         _atomic_write(manifest, lambda fh: json.dump(body, fh, indent=1), binary=False)
     for tid in range(len(job.tasks)):
         path = _chunk_path(job, tid)
@@ -1018,7 +1026,7 @@ def _execute(jobs, ex, bar):
 
 def _dataset(job, wall, executor_label, run_solves):
     import xarray as xr
-    from ._provenance import provenance
+    from ._provenance import provenance, solver_fingerprint
     config = job.config
     coords = {}
     for name, vals in config.axes.items():
@@ -1052,6 +1060,7 @@ def _dataset(job, wall, executor_label, run_solves):
         "sweep_name": config.name,
         "config": json.dumps(cfg, sort_keys=True),
         "config_hash": config.config_hash(),
+        "solver_fingerprint": solver_fingerprint(),
         "T0": config.T0,
         "seed": config.seed,
         "seed_scheme": "realisation r: numpy default_rng(SeedSequence(seed, spawn_key=(r,))); "

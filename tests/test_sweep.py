@@ -378,6 +378,43 @@ def test_resume_reuses_every_chunk_and_rejects_a_changed_config(small_serial, tm
     assert sw.open_results(out).attrs["seed"] == 8
 
 
+def test_resume_refuses_checkpoints_of_other_solver_code(small_serial, tmp_path,
+                                                          monkeypatch):
+    """Checkpoints record the solver's source fingerprint; resuming them under other solver
+    code is an error (it would mix the numbers of two solvers), --restart discards them."""
+    import ast
+    import hashlib
+
+    from mdrflash import _provenance as prov
+    out = str(tmp_path / "f.nc")
+    first = sw.run_sweep(small(), out, chunk_realisations=3, keep_chunks=True, progress=False)
+    h = hashlib.sha256()
+    root = os.path.dirname(prov.__file__)
+    for name in prov.SOLVER_FILES:
+        h.update(name.encode())
+        with open(os.path.join(root, name), "rb") as fh:
+            h.update(fh.read())
+    with open(os.path.join(root, "sweep.py"), encoding="utf-8") as fh:
+        text = fh.read()
+    nodes = {}
+    for n in ast.parse(text).body:
+        names = [n.name] if isinstance(n, ast.FunctionDef) else \
+            [t.id for t in getattr(n, "targets", []) if isinstance(t, ast.Name)]
+        nodes.update({k: n for k in names})
+    for part in prov.SWEEP_PARTS:
+        h.update(ast.get_source_segment(text, nodes[part]).encode())
+    assert first.attrs["solver_fingerprint"] == h.hexdigest() == prov.solver_fingerprint()
+    with open(os.path.join(out + ".chunks", "sweep", "manifest.json")) as fh:
+        assert json.load(fh)["solver_fingerprint"] == h.hexdigest()
+    monkeypatch.setattr(prov, "solver_fingerprint", lambda: "0" * 64)
+    with pytest.raises(ParameterError, match="other solver code"):
+        sw.run_sweep(small(), out, chunk_realisations=3, progress=False)
+    fresh = sw.run_sweep(small(), out, chunk_realisations=3, resume=False, progress=False)
+    assert fresh.attrs["chunks_reused"] == 0 and fresh.attrs["solver_fingerprint"] == "0" * 64
+    fresh.attrs["solver_fingerprint"] = small_serial.attrs["solver_fingerprint"]
+    assert_same_results(small_serial, fresh)
+
+
 def _interrupt(tmp_path, sig, delay=0.25, chunks_before=3):
     """Start the slowed serial sweep in a subprocess, send ``sig`` once ``chunks_before``
     chunks exist; return (out path, chunk dir, return code, chunk files at the interrupt)."""

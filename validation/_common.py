@@ -154,22 +154,10 @@ def sweep(config, *, workdir=None, workers=None):
     return ds
 
 
-#: the modules whose code determines a sweep's numbers (the sweep's configuration hash does
-#: not cover code changes within one package version)
-CODE_FILES = ("kernels.py", "solver.py", "surface.py", "material.py")
-
-
 def code_fingerprint():
-    """SHA-256 of the solver's source files (:data:`CODE_FILES`)."""
-    import hashlib
-
-    import mdrflash
-    h = hashlib.sha256()
-    root = Path(mdrflash.__file__).resolve().parent
-    for name in CODE_FILES:
-        h.update(name.encode())
-        h.update((root / name).read_bytes())
-    return h.hexdigest()
+    """The solver's source fingerprint (:func:`mdrflash._provenance.solver_fingerprint`)."""
+    from mdrflash._provenance import solver_fingerprint
+    return solver_fingerprint()
 
 
 def _code_file(out):
