@@ -11,8 +11,10 @@ from importlib import metadata
 _PKG_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
+@functools.lru_cache(maxsize=1)
 def package_version():
-    """Installed version of the ``mdrflash`` distribution (``0+unknown`` when not installed)."""
+    """Installed version of the ``mdrflash`` distribution (``0+unknown`` when not installed).
+    Read once per process (parsing the distribution's metadata costs ~0.1 ms a call)."""
     try:
         return metadata.version("mdrflash")
     except metadata.PackageNotFoundError:
