@@ -260,7 +260,7 @@ def _phi_near1(theta, U):
     if abs(d) <= 1e-5 and abs(U) <= 40.0:
         L = d * ((1.0 - U) + d * ((U - 0.5) + d * (1.0 / 3.0 - U)))
         return 1.0 + L * (1.0 + L * (0.5 + L * (1.0 / 6.0 + L * (1.0 / 24.0))))
-    return theta * math.exp(U * (1.0 / theta - 1.0))
+    return _phi(theta, U)
 
 
 @njit(cache=True, nogil=True)
@@ -345,7 +345,9 @@ def warm_start(w, f, contact, tau0, k, dt, dissipated, cth, th_max, theta):
 
 @njit(cache=True, nogil=True, inline="always")
 def _phi(theta, U):
-    return theta * math.exp(U * (1.0 / theta - 1.0))
+    # Ũ (1/θ - 1) written as -Ũ (θ - 1)/θ: θ - 1 is exact near θ = 1, so the exponent keeps
+    # its relative accuracy (1/θ - 1 would carry an absolute error ε, i.e. Ũ ε in φ)
+    return theta * math.exp(-U * (theta - 1.0) / theta)
 
 
 @njit(cache=True, nogil=True)
@@ -482,8 +484,8 @@ def _free_series(x0, U):
     ``g0 = 1 - e0²``, ``g1 = -2 e0² x0 A``, ``g2 = -2 e0² x0 (B + x0 A²)``. Inverting
     ``δ = c (1 - e²)`` gives ``δ = a1 c + a2 c² + a3 c³`` and ``e = e0 (1 + b1 c + b2 c²)``.
     Below ``c_fast`` the dropped terms are below 1e-21 in δ and at rounding (2e-16) in
-    ``e`` for x0 in [1e-3, 100], Ũ in [0, 40] (checked against a 40-digit root in the
-    tests). Returns ``(c_fast, a1, a2, a3, b1, b2)``.
+    ``e`` for x0 in [1e-3, 100], Ũ in [0, 300] (checked in the tests against an
+    independent root of the expm1/log1p form; Ũ = 141 is the paper's other value). Returns ``(c_fast, a1, a2, a3, b1, b2)``.
     """
     e02 = math.exp(-2.0 * x0)
     A = 1.0 - U

@@ -329,7 +329,7 @@ def _free_root_precise(c, x0, U):
 
 
 @pytest.mark.parametrize("x0", [1e-3, 0.1, 0.5, 1.0, 10.0, 100.0])
-@pytest.mark.parametrize("U", [0.0, 1.0, 8.67, 20.0, 40.0])
+@pytest.mark.parametrize("U", [0.0, 1.0, 8.67, 40.0, 141.0, 300.0])
 def test_free_series_matches_precise_root(x0, U):
     """The weakly heated free site (c <= c_fast) is solved by a series in c; it must equal
     the root of the free-branch equation to rounding: θ to 1e-16 (absolute, θ ~ 1), the
@@ -348,11 +348,12 @@ def test_free_series_matches_precise_root(x0, U):
 
 @pytest.mark.parametrize("power", ["paper", "dissipated"])
 @pytest.mark.parametrize("vbar,Fbar", [(0.1, 0.5), (1.0, 5.0), (10.0, 0.5)])
-def test_free_sites_solve_their_equation_to_rounding(power, vbar, Fbar, profile07):
+@pytest.mark.parametrize("U,lam", [(8.67, 1e-6), (141.0, 1e-5)])
+def test_free_sites_solve_their_equation_to_rounding(power, vbar, Fbar, U, lam, profile07):
     """Every free site satisfies θ - 1 = c (1 - e²), c = k u²/(2 dt 2 λ* dx T0),
     e = exp(-dt/τ(θ)): to 4e-16 where the series is used (c <= c_fast, most free sites),
     to the Newton tolerance 1e-14 elsewhere."""
-    mt = mat(1e-6)
+    mt = mat(lam, U=U)
     r = m.slide(profile07, DX, mt, vbar=vbar, Fbar=Fbar, isothermal=False, power=power)
     assert r.converged
     dt = DX / r.velocity
@@ -367,8 +368,10 @@ def test_free_sites_solve_their_equation_to_rounding(power, vbar, Fbar, profile0
     assert np.max(np.abs(g[free])) <= 1e-14
     # and the deflection is the relaxed upstream one at the site's own τ (flushed below TINY)
     wf = u * np.exp(-dt / r.tau)
-    # (relative rounding of e grows with x0 = dt/τ0 = 1/vbar, as in the series test)
-    assert np.allclose(r.w[free], wf[free], rtol=1e-15 * (1 + 1 / vbar), atol=kernels.TINY)
+    # (θ is stored to an absolute ε/2, which φ(θ) turns into a relative Ũ ε/2 and
+    # exp(-x0/φ) into x0 Ũ ε/2: the reconstruction from the stored arrays is that coarse)
+    tol = 2.5e-16 * (1 + 1 / vbar) * (1 + U)
+    assert np.allclose(r.w[free], wf[free], rtol=tol, atol=kernels.TINY)
 
 
 @pytest.mark.parametrize("power", ["paper", "dissipated"])
