@@ -472,19 +472,15 @@ def _axisymmetric_disk(bc, n_nu, outer_radius, profile, solver, mu_c):
     grad = basis.interpolate(T).grad[:, :, 0]
     flux = np.vstack([-grad[0], np.zeros_like(grad[0]), -grad[1]])
     timings["post"] = time.perf_counter() - t0
-    return dict(
-        mesh=mesh,
-        T=T,
-        flux=flux,
-        heat_flow=float(heat_flow),
-        mean_t=float(mean_t),
-        max_t=max_t,
-        residual=res,
-        disk_nodes=D,
-        surface_nodes=m.surface_nodes,
-        timings=timings,
-        outer_radius=m.grid.outer_radius,
-    )
+    return _scaled_result(m, T, flux, heat_flow, mean_t, max_t, res, timings)
+
+
+def _scaled_result(m, T, flux, heat_flow, mean_t, max_t, res, timings):
+    """The fields and integrals of a scaled disk solve (a = λ = 1), as a dict."""
+    return dict(mesh=m.mesh, T=T, flux=flux, heat_flow=float(heat_flow), mean_t=float(mean_t),
+                max_t=max_t, residual=res, disk_nodes=m.disk_nodes,
+                surface_nodes=m.surface_nodes, timings=timings,
+                outer_radius=m.grid.outer_radius)
 
 
 def _three_d_disk(bc, peclet, n_nu, outer_radius, profile, stabilization, n_phi, solver, mu_c):
@@ -525,19 +521,7 @@ def _three_d_disk(bc, peclet, n_nu, outer_radius, profile, stabilization, n_phi,
     max_t = float(np.max(T[D]))
     flux = -basis.interpolate(T).grad[:, :, 0]
     timings["post"] = time.perf_counter() - t0
-    return dict(
-        mesh=mesh,
-        T=T,
-        flux=flux,
-        heat_flow=float(heat_flow),
-        mean_t=float(mean_t),
-        max_t=max_t,
-        residual=res,
-        disk_nodes=D,
-        surface_nodes=m.surface_nodes,
-        timings=timings,
-        outer_radius=m.grid.outer_radius,
-    )
+    return _scaled_result(m, T, flux, heat_flow, mean_t, max_t, res, timings)
 
 
 def disk(
