@@ -363,9 +363,19 @@ def provenance_of(result):
                        **result.get("parameters", {})}, result.get("timings", {}))
 
 
-def save_png(fig, path, result, title=""):
-    """Save a matplotlib figure as PNG with provenance in its metadata; close it."""
+def pyplot():
+    """``matplotlib.pyplot`` on the off-screen Agg backend (the report writes PNG files)."""
+    import matplotlib
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
+
+
+def save_png(fig, path, result, title=""):
+    """Stamp a matplotlib figure (:func:`stamp`), save it as PNG with provenance in its
+    metadata, close it."""
+    import matplotlib.pyplot as plt
+    stamp(fig, result)
     prov = provenance_of(result)
     meta = {"Title": title or result.get("title", ""), "Author": "mdrflash validation",
             "Software": f"mdrflash {prov['version']} (commit {prov['git_commit']})",

@@ -166,9 +166,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     d = result["data"]["diffs"]["max_rel_diff"].values
     fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
     with np.errstate(divide="ignore"):
@@ -178,7 +176,6 @@ def plot(result, outdir):
     ax.set_yticks(range(len(OBSERVABLES)), OBSERVABLES, fontsize=7)
     ax.set_xlabel("case (H × (v̄, F̄) × isothermal/thermal × power model)")
     ax.set_title(f"collapse onto the dimensionless groups (tolerance {TOL:g})")
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Relative difference of every dimensionless observable "
              "between two physical parameter sets with the same groups (0 shown as 1e-17)."}]

@@ -147,9 +147,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
 
     from fem_reference import analytic as fa
     d = result["data"]["table"]
@@ -184,7 +182,6 @@ def plot(result, outdir):
     ax.set(xlabel="dx [µm]", ylabel="largest v̄ of the local model (1 %)",
            title=f"where the 1D local thermal model holds (κ = {KAPPA:g} m²/s)")
     ax.legend(fontsize=7)
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     figs = [{"file": str(p), "caption": "Left: FEM heat flow of a moving isothermal disk over "
              "the Winkler value 4 a λ ΔT vs Pe. Right: the largest v̄ for which the 1D model's "

@@ -222,9 +222,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     d = result["data"]["ratios"]
     v = d["vbar"].values
     fig, axs = plt.subplots(1, 3, figsize=(14, 4.3), constrained_layout=True)
@@ -247,7 +245,6 @@ def plot(result, outdir):
     axs[1].set_yscale("symlog", linthresh=1e-6)
     axs[2].set(xscale="log", yscale="log", xlabel="v̄", ylabel="ΔT_flash / Eq. 55",
                title="isothermal flash / Eq. 55 (o: paper, s: dissipated)")
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Simulated over estimated temperatures: isothermal mean "
              "vs Eq. 55 (left), thermal mean vs Eq. 56 with the site-viscosity bracket and the "

@@ -149,9 +149,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     d = result["data"]["curves"]
     v = d["vbar"].values
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.3), constrained_layout=True)
@@ -172,7 +170,6 @@ def plot(result, outdir):
     axs[1].set(xscale="log", xlabel="v̄", ylabel="(F_x v0 − Σ p)/(F_x v0)",
                title="energy residual: mean, band = realisation range")
     axs[1].legend(fontsize=7)
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Paper vs dissipated power model at H = 0.7: flash "
              "temperature (left) and energy-balance residual (right)."}]

@@ -124,9 +124,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     from matplotlib.colors import SymLogNorm
     d = result["data"]["map"]
     v, f = d["vbar"].values, d["Fbar"].values
@@ -147,7 +145,6 @@ def plot(result, outdir):
                title="μ drop (paired, ± 2 s.e.)")
     axs[1].set_yscale("symlog", linthresh=0.01)
     axs[1].legend(fontsize=8)
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "How much flash heating lowers friction: relative change "
              "of μ over the H = 0.7 map (left) and at selected points (right)."}]

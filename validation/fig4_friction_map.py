@@ -136,9 +136,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     from matplotlib.colors import LogNorm
     d = result["data"]["map"]
     v, f = d["vbar"].values, d["Fbar"].values
@@ -162,7 +160,6 @@ def plot(result, outdir):
                 axs[1].plot(v[j], f[i], "k.", ms=3)
     axs[1].set(xscale="log", yscale="log", xlabel="v̄", ylabel="F̄",
                title="excluded solves (dots: flagged jump states kept)")
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Fig. 4: μ/∇z over v̄ × F̄ at H = 0.7 (left) and the "
              "fraction of excluded thermal solves per point (right)."}]

@@ -252,9 +252,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     d = result["data"]["curves"]
     v = d["vbar"].values
     fig, axs = plt.subplots(2, 2, figsize=(11.5, 8.5), constrained_layout=True)
@@ -291,7 +289,6 @@ def plot(result, outdir):
     axs[1, 1].axhline(1, color="k", lw=0.6)
     axs[1, 1].set(xscale="log", yscale="log", xlabel="v̄", ylabel="simulated / estimate",
                   title="line: isothermal / Eq. 55; dots: thermal (paper) / Eq. 56 exact")
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": f"Fig. 5: ΔT_mean/T0 vs v̄ at F̄ = "
              f"{d.attrs['Fbar']:g} for several H, with the full-contact estimates (Eq. 56), the "

@@ -126,9 +126,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     from matplotlib.colors import LogNorm
     d = result["data"]["map"]
     v, f = d["vbar"].values, d["Fbar"].values
@@ -151,7 +149,6 @@ def plot(result, outdir):
     fig.colorbar(pc2, ax=axs[1], label="excluded fraction of realisations")
     axs[1].set(xscale="log", yscale="log", xlabel="v̄", ylabel="F̄",
                title="excluded thermal solves")
-    C.stamp(fig, result)
     p1 = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     # chain states: a window around the hottest site
     st = result["states"]
@@ -173,7 +170,6 @@ def plot(result, outdir):
         axs[1, k].plot(x, T[lo:hi] / result_T0(result), "-", color="tab:orange", lw=1)
         axs[1, k].axhline(0, color="0.6", lw=0.6)
         axs[1, k].set(xlabel="x [µm] (material moves to −x)", ylabel="(T_i − T0)/T0")
-    C.stamp(fig, result)
     p2 = C.save_png(fig, f"{outdir}/{NAME}_states.png", result, "chain states")
     return [{"file": str(p1), "caption": "Fig. 6: mean ΔT_flash/T0 over v̄ × F̄ at H = 0.7 "
              "(left) and the fraction of excluded thermal solves (right)."},

@@ -128,9 +128,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
     df, dv = result["data"]["Fbar_cut"], result["data"]["vbar_cut"]
     fig, axs = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
     colors = plt.cm.coolwarm(np.linspace(0, 1, df.sizes["hurst"]))
@@ -152,7 +150,6 @@ def plot(result, outdir):
         axs[1, col].set(xscale="log", yscale="log", xlabel=lab, ylabel="ΔT_flash/T0",
                         title=f"flash temperature, {fixed} (open: some excluded)")
     axs[0, 0].legend(fontsize=7, ncol=2)
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Fig. 7: N_c/N (top) and ΔT_flash/T0 (bottom) vs F̄ at "
              "v̄ = 0.1 (left) and vs v̄ at F̄ = 0.5 (right) for H from −1 to 3; open markers: "

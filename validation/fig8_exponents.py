@@ -133,9 +133,7 @@ def run(quick=False, *, workdir=None, workers=None):
 
 
 def plot(result, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = C.pyplot()
 
     from mdrflash.fit import paper_exponents
     d = result["data"]["exponents"]
@@ -161,7 +159,6 @@ def plot(result, outdir):
         ax.set(xlabel="H", ylabel=key.replace("_", " "), title=title)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    C.stamp(fig, result)
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Fig. 8: fitted exponents of Eq. 57 vs H (bootstrap "
              "± 2σ over realisations) and the paper's Eq. 58."}]
