@@ -434,6 +434,16 @@ def _root_free(cc, x0, U, th0):
     return th, ph, math.exp(-x0 / ph), False
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _site_coefficients(d, u, x0, cth_k_dt, paper):
+    """Coefficients of a site's equations: free ``θ - 1 - c (1 - exp(-2 x0/φ))``, contact
+    ``θ - a - b φ(θ)`` (see the block comment above). Returns ``(c, a, b)``."""
+    cc = cth_k_dt * u * u * 0.5
+    a = 1.0 + (cth_k_dt * (d * d - u * u) * 0.5 if paper else 0.0)
+    b = cth_k_dt * (d - u) * (d - u) / x0
+    return cc, a, b
+
+
 @njit(cache=True, nogil=True)
 def _site(d, u, th0, x0, e0, U, cth_k_dt, paper):
     """Self-consistent state of one site given its upstream deflection ``u``.
@@ -445,12 +455,10 @@ def _site(d, u, th0, x0, e0, U, cth_k_dt, paper):
     Status 3: neither branch is self-consistent; status 4: a branch has no positive root and
     the other is not self-consistent.
     """
-    cc = cth_k_dt * u * u * 0.5
+    cc, a, b = _site_coefficients(d, u, x0, cth_k_dt, paper)
     if d <= 0.0:
         th, ph, e, ok = _root_free(cc, x0, U, th0)
         return th, ph, False, (0 if ok else ST_NO_TEMPERATURE), e
-    a = 1.0 + (cth_k_dt * (d * d - u * u) * 0.5 if paper else 0.0)
-    b = cth_k_dt * (d - u) * (d - u) / x0
     if d >= u:
         th, ph, ok = _root_contact(a, b, U, th0)
         return th, ph, True, (0 if ok else ST_NO_TEMPERATURE), 0.0
@@ -512,9 +520,7 @@ def _margins(d, u, th0, x0, U, cth_k_dt, paper):
     status changes of the upstream sites, which the window-edge search uses. NaN where a
     branch has no positive root.
     """
-    cc = cth_k_dt * u * u * 0.5
-    a = 1.0 + (cth_k_dt * (d * d - u * u) * 0.5 if paper else 0.0)
-    b = cth_k_dt * (d - u) * (d - u) / x0
+    cc, a, b = _site_coefficients(d, u, x0, cth_k_dt, paper)
     thc, phc, okc = _root_contact(a, b, U, th0)
     thf, phf, ef, okf = _root_free(cc, x0, U, th0)
     mc = min(d, d - u * math.exp(-x0 / phc)) if okc else np.nan
@@ -533,7 +539,7 @@ def _contact_thermal(d, u, su, th, ph, x0, U, cth_k_dt, paper, k, trap):
     ti = ph / x0
     fi = k * (0.5 * (d + u) * trap + (1.0 - trap) * d + ti * (d - u))
     dph = ph * (th - U) / (th * th)
-    b = cth_k_dt * (d - u) * (d - u) / x0
+    b = _site_coefficients(d, u, x0, cth_k_dt, paper)[2]
     da = cth_k_dt * (d - u * su) if paper else 0.0
     db = 2.0 * cth_k_dt * (d - u) * (1.0 - su) / x0
     den = 1.0 - b * dph
@@ -661,17 +667,8 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
             # den <= 0 only outside the monotone range of the site equation; the slope is a
             # Newton aid (the search is bracketed), so drop the feedback term there
             dth = cth_k_dt * wu * su * (1.0 - e * e) / den if den > 1e-12 else 0.0
-            w[i] = e * wu
-            s[i] = e * su + wu * e * q * dth
-            if w[i] < TINY:
-                w[i] = 0.0
-                s[i] = 0.0
-            c[i] = False
-            f[i] = 0.0
-            wu = w[i]
-            su = s[i]
-    a = 1.0 + (cth_k_dt * (dm * dm - wu * wu) * 0.5 if paper else 0.0)
-    b = cth_k_dt * (dm - wu) * (dm - wu) / x0
+            wu, su = _store_free(i, e * wu, e * su + wu * e * q * dth, th, w, s, c, f, theta)
+    _, a, b = _site_coefficients(dm, wu, x0, cth_k_dt, paper)
     th, ph, ok = _root_contact(a, b, U, theta[m])
     if not ok and status == 0:
         status = ST_NO_TEMPERATURE

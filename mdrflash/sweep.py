@@ -65,6 +65,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ParameterError, check_finite_positive
+from .material import DEFAULT_ACTIVATION, DEFAULT_T0
 
 log = logging.getLogger("mdrflash.sweep")
 
@@ -275,8 +276,8 @@ class SweepConfig:
     lambda_elastomer: float | None = None
     lambda_rigid: float | None = None
     Lambda: float | tuple | None = None
-    T0: float = 300.0
-    activation: float | tuple = 8.67
+    T0: float = DEFAULT_T0
+    activation: float | tuple = DEFAULT_ACTIVATION
     power: str | tuple = "paper"
     isothermal: bool | None = None
     elastic_term: str = "trapezoid"
