@@ -252,19 +252,20 @@ def _site_power(i, w, f, contact, ti, k, inv_dt, dissipated):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _phi_near1(theta, U):
-    """φ(θ) = θ exp(Ũ (1/θ - 1)); for |θ - 1| <= 1e-5 (almost every free site) from the
-    series ``ln φ = (1-Ũ)δ + (Ũ-1/2)δ² + (1/3-Ũ)δ³ + O(Ũ δ⁴)`` and a quartic for exp,
-    both truncated below 1e-18 for Ũ <= 40, instead of a libm call."""
+def _phi_near1(theta, vl):
+    """φ(θ) (:func:`_phi`); for |θ - 1| <= 1e-5 (almost every free site) from the series
+    ``ln φ = L1 δ + L2 δ² + L3 δ³ + O(Ũ δ⁴)`` (activation: ``L1 = 1-Ũ, L2 = Ũ-1/2,
+    L3 = 1/3-Ũ``) and a quartic for exp, both truncated below 1e-18 for a law scale
+    (:data:`VL_FIELDS` ``scale``) <= 40, instead of a libm call."""
     d = theta - 1.0
-    if abs(d) <= 1e-5 and abs(U) <= 40.0:
-        L = d * ((1.0 - U) + d * ((U - 0.5) + d * (1.0 / 3.0 - U)))
+    if abs(d) <= 1e-5 and vl[8] <= 40.0:
+        L = d * (vl[5] + d * (vl[6] + d * vl[7]))
         return 1.0 + L * (1.0 + L * (0.5 + L * (1.0 / 6.0 + L * (1.0 / 24.0))))
-    return _phi(theta, U)
+    return _phi(theta, vl)
 
 
 @njit(cache=True, nogil=True)
-def state_summary(z, dx, w, f, contact, theta, tau0, U, k, dt, dissipated, temps, inv_2lam_dx,
+def state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temps, inv_2lam_dx,
                   T0, p, tau, T):
     """Site arrays and scalar observables of a steady state, in one pass.
 
@@ -286,7 +287,7 @@ def state_summary(z, dx, w, f, contact, theta, tau0, U, k, dt, dissipated, temps
     res = 0.0
     for i in range(n):
         ip = i + 1 if i + 1 < n else 0
-        ti = tau0 * _phi_near1(theta[i], U) if thermal else tau0
+        ti = tau0 * _phi_near1(theta[i], vl) if thermal else tau0
         tau[i] = ti
         dz = z[ip] - z[i]
         if contact[i]:
@@ -313,14 +314,16 @@ def state_summary(z, dx, w, f, contact, theta, tau0, U, k, dt, dissipated, temps
 # --------------------------------------------------------------------------------------
 # thermal coupling
 # --------------------------------------------------------------------------------------
-# Dimensionless temperature θ = T/T0. Viscosity factor φ(θ) = θ exp(U (1/θ - 1)),
+# Dimensionless temperature θ = T/T0. Viscosity factor φ(θ) = η(T)/η0 (the law ``vl``, e.g.
+# θ exp(Ũ (1/θ - 1)) for the paper's activation law),
 # τ = τ0 φ, x = dt/τ = x0/φ with x0 = dt/τ0. With cth = 1/(2 λ* dx T0) the site equation is
 # θ - 1 = cth p(θ). Per site, with upstream deflection u and indentation d:
 #   contact: p = A + k τ ((d-u)/dt)^2, A = k (d^2 - u^2)/(2 dt) (paper) or 0 (dissipated)
 #            -> g_c(θ) = θ - a - b φ(θ),  a = 1 + cth A,  b = cth k (d-u)^2/(x0 dt)
 #   free:    p = k u^2 (1 - exp(-2 x))/(2 dt) -> g_f(θ) = θ - 1 - c (1 - exp(-2 x0/φ)),
 #            c = cth k u^2/(2 dt)
-# For θ < U both g_c and g_f increase strictly (τ decreases with T), so each branch has at
+# Where τ decreases with T (activation law: θ < Ũ; WLF: everywhere above its singularity)
+# both g_c and g_f increase strictly (τ decreases with T), so each branch has at
 # most one root there; each is found by a bracketed, safeguarded Newton iteration — except
 # on weakly heated free sites (c <= c_fast, most of them), whose free root is a series in c
 # (_free_series), and where heating changes exp(-x) by less than 1e-17 (e = exp(-x0) to
@@ -328,6 +331,12 @@ def state_summary(z, dx, w, f, contact, theta, tau0, U, k, dt, dissipated, temps
 
 THETA_MIN = 0.05   # T > 0.05 T0 (15 K at 300 K): below this no "positive" temperature is accepted
 THETA_MAX = 100.0  # T < 100 T0
+
+#: Fields of the viscosity-law tuple ``vl`` every thermal kernel takes (built by
+#: :meth:`mdrflash.Material.viscosity_law_tuple`): ``ln φ(θ) = α ln θ - p1 (θ - 1)/(θ + p2)``,
+#: admissible temperatures ``θ_lo < θ < θ_hi`` (``θ_lo`` above the law's singularity), the
+#: series coefficients of ``ln φ`` at θ = 1 and a scale ``max |L_j|`` bounding them.
+VL_FIELDS = ("alpha", "p1", "p2", "theta_lo", "theta_hi", "L1", "L2", "L3", "scale")
 NEWTON_TOL = 1e-14
 STEP_LIN = 1e-8    # below this Newton step, finish with the step and first-order φ, e
 
@@ -344,28 +353,44 @@ def warm_start(w, f, contact, tau0, k, dt, dissipated, cth, th_max, theta):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _phi(theta, U):
+def _phi(theta, vl):
+    """Viscosity factor ``φ(θ) = η(θ T0)/η0`` of the law ``vl`` (see :data:`VL_FIELDS`):
+    ``ln φ = α ln θ - p1 (θ - 1)/(θ + p2)``; the activation law (α = 1, p1 = Ũ, p2 = 0) is
+    ``θ exp(-Ũ (θ - 1)/θ)``, WLF (α = 0) ``exp(-p1 (θ - 1)/(θ + p2))``."""
     # Ũ (1/θ - 1) written as -Ũ (θ - 1)/θ: θ - 1 is exact near θ = 1, so the exponent keeps
     # its relative accuracy (1/θ - 1 would carry an absolute error ε, i.e. Ũ ε in φ)
-    return theta * math.exp(-U * (theta - 1.0) / theta)
+    if vl[0] == 1.0:
+        return theta * math.exp(-vl[1] * (theta - 1.0) / (theta + vl[2]))
+    return math.exp(-vl[1] * (theta - 1.0) / (theta + vl[2]))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _dphi(theta, ph, vl):
+    """``dφ/dθ`` given ``ph = φ(θ)``: activation ``φ (θ - Ũ)/θ²``, WLF
+    ``-φ p1 (1 + p2)/(θ + p2)²``."""
+    if vl[0] == 1.0 and vl[2] == 0.0:
+        return ph * (theta - vl[1]) / (theta * theta)
+    q = theta + vl[2]
+    return ph * (vl[0] / theta - vl[1] * (1.0 + vl[2]) / (q * q))
 
 
 @njit(cache=True, nogil=True)
-def _root_contact(a, b, U, th0):
+def _root_contact(a, b, vl, th0):
     """Root of θ - a - b φ(θ); returns ``(θ, φ(θ), ok)``."""
+    th_lo = vl[3]
     if b == 0.0:
-        return a, _phi(max(a, THETA_MIN), U), a > THETA_MIN
+        return a, _phi(max(a, th_lo), vl), a > th_lo
     lo = a  # g(a) = -b φ(a) <= 0
-    if a < THETA_MIN:
-        lo = THETA_MIN
-        if lo - a - b * _phi(lo, U) > 0.0:
-            return lo, _phi(lo, U), False
+    if a < th_lo:
+        lo = th_lo
+        if lo - a - b * _phi(lo, vl) > 0.0:
+            return lo, _phi(lo, vl), False
     hi = np.inf
     th = th0
     if not (th > lo):
         th = lo
     for _ in range(200):
-        ph = _phi(th, U)
+        ph = _phi(th, vl)
         g = th - a - b * ph
         if g == 0.0:
             return th, ph, True
@@ -373,7 +398,7 @@ def _root_contact(a, b, U, th0):
             lo = th
         else:
             hi = th
-        dph = ph * (th - U) / (th * th)
+        dph = _dphi(th, ph, vl)
         dg = 1.0 - b * dph
         nxt = th - g / dg if dg > 0.0 else np.nan
         step = nxt - th
@@ -386,16 +411,16 @@ def _root_contact(a, b, U, th0):
         if not (nxt > lo and nxt < hi):
             if hi == np.inf:
                 nxt = 2.0 * th if th > 0.5 else 1.0
-                if nxt > THETA_MAX:
+                if nxt > vl[4]:
                     return th, ph, False
             else:
                 nxt = 0.5 * (lo + hi)
         th = nxt
-    return th, _phi(th, U), False
+    return th, _phi(th, vl), False
 
 
 @njit(cache=True, nogil=True)
-def _root_free(cc, x0, U, th0):
+def _root_free(cc, x0, vl, th0):
     """Root of θ - 1 - c (1 - exp(-2 x0/φ(θ))) in [1, 1 + c].
 
     Returns ``(θ, φ(θ), exp(-x0/φ(θ)), ok)``.
@@ -408,7 +433,7 @@ def _root_free(cc, x0, U, th0):
     if not (th > lo and th < hi):
         th = 0.5 * (lo + hi)
     for _ in range(200):
-        ph = _phi(th, U)
+        ph = _phi(th, vl)
         ex = math.exp(-2.0 * x0 / ph)
         g = th - 1.0 - cc * (1.0 - ex)
         if g == 0.0:
@@ -417,7 +442,7 @@ def _root_free(cc, x0, U, th0):
             lo = th
         else:
             hi = th
-        dph = ph * (th - U) / (th * th)
+        dph = _dphi(th, ph, vl)
         q = 2.0 * x0 * dph / (ph * ph)  # d(2 x0/φ)/dθ = -q
         dg = 1.0 + cc * ex * q
         nxt = th - g / dg if dg > 0.0 else np.nan
@@ -430,7 +455,7 @@ def _root_free(cc, x0, U, th0):
         if not (nxt > lo and nxt < hi):
             nxt = 0.5 * (lo + hi)
         th = nxt
-    ph = _phi(th, U)
+    ph = _phi(th, vl)
     return th, ph, math.exp(-x0 / ph), False
 
 
@@ -445,7 +470,7 @@ def _site_coefficients(d, u, x0, cth_k_dt, paper):
 
 
 @njit(cache=True, nogil=True)
-def _site(d, u, th0, x0, e0, U, cth_k_dt, paper):
+def _site(d, u, th0, x0, e0, vl, cth_k_dt, paper):
     """Self-consistent state of one site given its upstream deflection ``u``.
 
     ``e0 = exp(-x0)``. Returns ``(θ, φ(θ), contact, status, e)`` with ``e = exp(-dt/τ)`` for
@@ -457,20 +482,20 @@ def _site(d, u, th0, x0, e0, U, cth_k_dt, paper):
     """
     cc, a, b = _site_coefficients(d, u, x0, cth_k_dt, paper)
     if d <= 0.0:
-        th, ph, e, ok = _root_free(cc, x0, U, th0)
+        th, ph, e, ok = _root_free(cc, x0, vl, th0)
         return th, ph, False, (0 if ok else ST_NO_TEMPERATURE), e
     if d >= u:
-        th, ph, ok = _root_contact(a, b, U, th0)
+        th, ph, ok = _root_contact(a, b, vl, th0)
         return th, ph, True, (0 if ok else ST_NO_TEMPERATURE), 0.0
     first = d >= u * e0
     no_root = False
     for attempt in range(2):
         contact = first if attempt == 0 else not first
         if contact:
-            th, ph, ok = _root_contact(a, b, U, th0)
+            th, ph, ok = _root_contact(a, b, vl, th0)
             e = math.exp(-x0 / ph)
         else:
-            th, ph, e, ok = _root_free(cc, x0, U, th0)
+            th, ph, e, ok = _root_free(cc, x0, vl, th0)
         if ok:
             if (d >= u * e) == contact:
                 return th, ph, contact, 0, e
@@ -484,7 +509,7 @@ FREE_SERIES_K = 1e-6  # free sites with c <= K/((1+Ũ)(1 + x0(1+Ũ))) use the se
 
 
 @njit(cache=True, nogil=True)
-def _free_series(x0, U):
+def _free_series(x0, vl):
     """Series of the free-branch root for small ``c`` (weakly heated free sites).
 
     With θ = 1 + δ, ``1 - 1/φ = A δ + B δ² + O(δ³)`` (``A = 1 - Ũ``,
@@ -496,8 +521,8 @@ def _free_series(x0, U):
     independent root of the expm1/log1p form; Ũ = 141 is the paper's other value). Returns ``(c_fast, a1, a2, a3, b1, b2)``.
     """
     e02 = math.exp(-2.0 * x0)
-    A = 1.0 - U
-    B = U - 0.5 - 0.5 * A * A
+    A = vl[5]
+    B = vl[6] - 0.5 * A * A
     g0 = 1.0 - e02
     g1 = -2.0 * e02 * x0 * A
     g2 = -2.0 * e02 * x0 * (B + x0 * A * A)
@@ -506,12 +531,12 @@ def _free_series(x0, U):
     a3 = g1 * a2 + g2 * g0 * g0
     b1 = x0 * A * a1
     b2 = x0 * (A * a2 + B * a1 * a1) + 0.5 * b1 * b1
-    c_fast = FREE_SERIES_K / ((1.0 + abs(U)) * (1.0 + x0 * (1.0 + abs(U))))
+    c_fast = FREE_SERIES_K / ((1.0 + vl[8]) * (1.0 + x0 * (1.0 + vl[8])))
     return c_fast, a1, a2, a3, b1, b2
 
 
 @njit(cache=True, nogil=True)
-def _margins(d, u, th0, x0, U, cth_k_dt, paper):
+def _margins(d, u, th0, x0, vl, cth_k_dt, paper):
     """Contact margins ``min(d, d - u e)`` of a site on each branch's own temperature.
 
     The contact branch is self-consistent iff its margin is ``>= 0``, the free branch iff
@@ -521,15 +546,15 @@ def _margins(d, u, th0, x0, U, cth_k_dt, paper):
     branch has no positive root.
     """
     cc, a, b = _site_coefficients(d, u, x0, cth_k_dt, paper)
-    thc, phc, okc = _root_contact(a, b, U, th0)
-    thf, phf, ef, okf = _root_free(cc, x0, U, th0)
+    thc, phc, okc = _root_contact(a, b, vl, th0)
+    thf, phf, ef, okf = _root_free(cc, x0, vl, th0)
     mc = min(d, d - u * math.exp(-x0 / phc)) if okc else np.nan
     mf = min(d, d - u * ef) if okf else np.nan
     return mc, mf
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _contact_thermal(d, u, su, th, ph, x0, U, cth_k_dt, paper, k, trap):
+def _contact_thermal(d, u, su, th, ph, x0, vl, cth_k_dt, paper, k, trap):
     """Force of a self-consistent contact site and its total derivative along the pass.
 
     ``dθ/dz0`` follows from the site equation θ - a - b φ(θ) = 0 by implicit
@@ -538,7 +563,7 @@ def _contact_thermal(d, u, su, th, ph, x0, U, cth_k_dt, paper, k, trap):
     """
     ti = ph / x0
     fi = k * (0.5 * (d + u) * trap + (1.0 - trap) * d + ti * (d - u))
-    dph = ph * (th - U) / (th * th)
+    dph = _dphi(th, ph, vl)
     b = _site_coefficients(d, u, x0, cth_k_dt, paper)[2]
     da = cth_k_dt * (d - u * su) if paper else 0.0
     db = 2.0 * cth_k_dt * (d - u) * (1.0 - su) / x0
@@ -565,7 +590,7 @@ def _store_free(i, wi, si, th, w, s, c, f, theta):
 
 
 @njit(cache=True, nogil=True)
-def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
                  probe=-1):
     """One exact steady pass at fixed ``z0`` with every site at its own temperature.
 
@@ -598,7 +623,7 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
     wu = dm
     su = 1.0
     e0 = math.exp(-x0)
-    c_fast, a1, a2, a3, b1, b2 = _free_series(x0, U)
+    c_fast, a1, a2, a3, b1, b2 = _free_series(x0, vl)
     kc = 0.5 * cth_k_dt  # c = kc u²: the series in powers of u²
     u2_fast = c_fast / kc if kc > 0.0 else np.inf
     ba1 = a1 * kc
@@ -617,7 +642,7 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
             i = n - 1
         di = z[i] + z0
         if i == probe:
-            mc, mf = _margins(di, wu, theta[i], x0, U, cth_k_dt, paper)
+            mc, mf = _margins(di, wu, theta[i], x0, vl, cth_k_dt, paper)
         u2 = wu * wu
         if u2 < 1e-290:
             u2 = 0.0  # below 1e-145 m: keep u² out of subnormal (slow) arithmetic
@@ -639,13 +664,13 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
                                      1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3)), w, s, c, f,
                                      theta)
                 continue
-        th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, U, cth_k_dt, paper)
+        th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, vl, cth_k_dt, paper)
         if st != 0 and status == 0:
             status = st
             bad = i
         theta[i] = th
         if contact:
-            fi, dfi = _contact_thermal(di, wu, su, th, ph, x0, U, cth_k_dt, paper, k, trap)
+            fi, dfi = _contact_thermal(di, wu, su, th, ph, x0, vl, cth_k_dt, paper, k, trap)
             if fi < 0.0:
                 fi = 0.0
                 dfi = 0.0
@@ -661,7 +686,7 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
             su = 1.0
         else:
             # free: θ - 1 - c (1 - e²) = 0 with c = cth k u²/(2 dt), w = e u, e = exp(-x0/φ)
-            q = x0 / ph * (th - U) / (th * th)  # d(x0/φ)/dθ = -q
+            q = x0 / (ph * ph) * _dphi(th, ph, vl)  # d(x0/φ)/dθ = -q
             cc = cth_k_dt * wu * wu * 0.5
             den = 1.0 + cc * e * e * 2.0 * q
             # den <= 0 only outside the monotone range of the site equation; the slope is a
@@ -669,12 +694,12 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, 
             dth = cth_k_dt * wu * su * (1.0 - e * e) / den if den > 1e-12 else 0.0
             wu, su = _store_free(i, e * wu, e * su + wu * e * q * dth, th, w, s, c, f, theta)
     _, a, b = _site_coefficients(dm, wu, x0, cth_k_dt, paper)
-    th, ph, ok = _root_contact(a, b, U, theta[m])
+    th, ph, ok = _root_contact(a, b, vl, theta[m])
     if not ok and status == 0:
         status = ST_NO_TEMPERATURE
         bad = m
     theta[m] = th
-    fi, dfi = _contact_thermal(dm, wu, su, th, ph, x0, U, cth_k_dt, paper, k, trap)
+    fi, dfi = _contact_thermal(dm, wu, su, th, ph, x0, vl, cth_k_dt, paper, k, trap)
     if fi < 0.0:
         fi = 0.0
         dfi = 0.0
@@ -697,7 +722,7 @@ def _branch_margin(contact, mc, mf):
 
 
 @njit(cache=True, nogil=True)
-def _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, probe, known_i, mci, mfi,
+def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, zc, zi, probe, known_i, mci, mfi,
           f_stop, theta, w, s, f, c):
     """Edge of a window of indentations without a self-consistent thermal state.
 
@@ -718,7 +743,7 @@ def _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, probe, known_i, 
     its branch at ``z_c`` (True: contact).
     """
     passes = 1
-    r = thermal_pass(z, slope, zc, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+    r = thermal_pass(z, slope, zc, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
                      probe)
     Fc = r[0]
     mcc, mfc = r[6], r[7]
@@ -726,7 +751,7 @@ def _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, probe, known_i, 
     pc = probe
     pi = probe if known_i else -2
     if not known_i:
-        r = thermal_pass(z, slope, zi, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+        r = thermal_pass(z, slope, zi, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
                          probe)
         passes += 1
         if r[5] == probe:
@@ -755,7 +780,7 @@ def _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, probe, known_i, 
             width_ref = hi - lo
         if x <= lo or x >= hi:
             break
-        r = thermal_pass(z, slope, x, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s, f, c,
+        r = thermal_pass(z, slope, x, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
                          probe)
         passes += 1
         if r[4] == 0:
@@ -790,7 +815,7 @@ def _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper, zc, zi, probe, known_i, 
 
 
 @njit(cache=True, nogil=True)
-def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_start, rtol,
+def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_start, rtol,
                         maxit, theta, w, s, f, c):
     """Force control of the self-consistent thermal state.
 
@@ -811,7 +836,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
     lo = -z[m]
     Flo = 0.0
     z0 = z0_start
-    F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, U, cth_k_dt,
+    F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt,
                                                    paper, theta, w, s, f, c)
     probe = -1
     passes = 1
@@ -847,7 +872,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
         if hi < np.inf and hi - lo <= 4.0 * 2.220446049250313e-16 * max(abs(lo), abs(hi)):
             z0 = lo if FN - Flo < Fhi - FN else hi
             probe = bad
-            F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, U,
+            F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, vl,
                                                            cth_k_dt, paper, theta, w, s, f, c,
                                                            probe)
             passes += 1
@@ -865,7 +890,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
         step1 = abs(znew - z0)
         z0 = znew
         probe = bad  # margins of the last failing site, for the edge search
-        F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, U,
+        F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, vl,
                                                        cth_k_dt, paper, theta, w, s, f, c,
                                                        probe)
         passes += 1
@@ -881,7 +906,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
     bad_star = bad
     Fstar = F
     known = probe == bad_star and probe >= 0
-    za, Fa, zai, extra, mca, mfa, br_lo, _ = _edge(z, slope, m, k, trap, x0, U, cth_k_dt,
+    za, Fa, zai, extra, mca, mfa, br_lo, _ = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt,
                                                    paper, lo_c, zstar, bad_star, known, mc,
                                                    mf, np.inf, theta, w, s, f, c)
     passes += extra
@@ -894,7 +919,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
         # of the probe's other-branch margin (which changes sign at the upper edge), with
         # steps at least doubling so that the search always ends
         if not known:
-            r = thermal_pass(z, slope, zstar, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s,
+            r = thermal_pass(z, slope, zstar, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
                              f, c, bad_star)
             passes += 1
             mc, mf = r[6], r[7]
@@ -911,7 +936,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
                 if ze > z_in and 1.5 * (ze - z_in) > step:
                     step = 1.5 * (ze - z_in)
             cand = z_in + step
-            r = thermal_pass(z, slope, cand, m, k, trap, x0, U, cth_k_dt, paper, theta, w, s,
+            r = thermal_pass(z, slope, cand, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
                              f, c, probe_up)
             passes += 1
             if r[4] == 0:
@@ -932,7 +957,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
         probe_up = bad_star
         known_up = known
     if hi_c < np.inf and not pruned:
-        zb, Fb, _, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, U, cth_k_dt, paper,
+        zb, Fb, _, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper,
                                                   hi_c, zbi, probe_up, known_up and
                                                   zbi == zstar, mc, mf, f_stop, theta, w, s,
                                                   f, c)
@@ -950,7 +975,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, U, cth_k_dt, paper, FN, z0_sta
     # can tip: if the chosen end comes out inconsistent now, step away from the window.
     dz = 4.0 * 2.220446049250313e-16 * (abs(zfin) + abs(zstar - lo_c))
     for _ in range(40):
-        F, dF, Fx, ncl, st, bad, _, _ = thermal_pass(z, slope, zfin, m, k, trap, x0, U,
+        F, dF, Fx, ncl, st, bad, _, _ = thermal_pass(z, slope, zfin, m, k, trap, x0, vl,
                                                      cth_k_dt, paper, theta, w, s, f, c)
         passes += 1
         if st == 0:

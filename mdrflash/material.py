@@ -8,7 +8,11 @@ Nomenclature (Heise 2015)
 
 * Kelvin element of a site (Fig. 1): spring ``k = 2 G dx/(1 - ν)`` in parallel with a damper
   ``k τ``, ``τ = η/G`` (ν = 1/2 gives ``k = 4 G dx``).
-* Viscosity law (Eqs. 27-28): ``η(T) = η0 (T/T0) exp[Ũ (T0/T - 1)]``.
+* Viscosity law, ``viscosity_law="activation"`` (Eqs. 27-28, the paper's):
+  ``η(T) = η0 (T/T0) exp[Ũ (T0/T - 1)]``; or ``viscosity_law="wlf"``: the Williams-Landel-Ferry
+  shift of the master curve, ``log10 a_T = -C1 (T - T_ref)/(C2 + T - T_ref)``, with
+  ``η(T) = η0 a_T(T)/a_T(T0)`` (η0 stays the viscosity at ``T0``). WLF diverges at
+  ``T_ref - C2``; no temperature at or below it is accepted.
 * Winkler thermal conductance of a site (Eq. 38): ``2 λ* dx``; ``T_i - T0 = p_i/(2 λ* dx)``.
 """
 
@@ -17,6 +21,7 @@ from dataclasses import dataclass
 
 from .errors import ParameterError, check_finite_positive
 
+VISCOSITY_LAWS = ("activation", "wlf")
 DEFAULT_T0 = 300.0
 DEFAULT_ACTIVATION = 8.67  # a 30 K rise halves η at 300 K (Popov, quoted in the paper)
 PAPER_ALT_ACTIVATION = 141.0  # a 5 K rise shifts the spectrum one decade (Lyashenko et al.)
@@ -42,7 +47,16 @@ class Material:
     T0 : float
         Reference (bulk) temperature [K], > 0.
     activation : float
-        Ũ = U0/(k_B T0) >= 0 (default 8.67).
+        Ũ = U0/(k_B T0) >= 0 (default 8.67), used by the activation law.
+    viscosity_law : {"activation", "wlf"}
+        Temperature dependence of η (module docstring); default the paper's activation law.
+    wlf_c1 : float, optional
+        WLF constant C1 >= 0 (dimensionless; C1 = 0: no temperature dependence). Needed
+        with ``viscosity_law="wlf"``.
+    wlf_c2 : float, optional
+        WLF constant C2 [K], > 0.
+    T_ref : float, optional
+        WLF reference temperature [K], > 0, with ``T0 > T_ref - C2`` (above the singularity).
     """
 
     shear_modulus: float
@@ -53,6 +67,10 @@ class Material:
     lambda_rigid: float | None = None
     T0: float = DEFAULT_T0
     activation: float = DEFAULT_ACTIVATION
+    viscosity_law: str = "activation"
+    wlf_c1: float | None = None
+    wlf_c2: float | None = None
+    T_ref: float | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -75,6 +93,22 @@ class Material:
             set_(self, "lambda_elastomer", le)
             set_(self, "lambda_rigid", lr)
             set_(self, "lambda_star", series_conductivity(le, lr))
+        if self.viscosity_law not in VISCOSITY_LAWS:
+            raise ParameterError(f"viscosity_law must be one of {VISCOSITY_LAWS}, "
+                                 f"got {self.viscosity_law!r}")
+        wlf = (self.wlf_c1, self.wlf_c2, self.T_ref)
+        if self.viscosity_law == "wlf":
+            if any(v is None for v in wlf):
+                raise ParameterError("viscosity_law='wlf' needs wlf_c1 (>= 0), wlf_c2 [K] (> 0) "
+                                     "and T_ref [K] (> 0)")
+            set_(self, "wlf_c1", check_finite_positive("wlf_c1", self.wlf_c1, allow_zero=True))
+            set_(self, "wlf_c2", check_finite_positive("wlf_c2", self.wlf_c2))
+            set_(self, "T_ref", check_finite_positive("T_ref", self.T_ref))
+            if not self.T0 > self.wlf_singularity:
+                raise ParameterError(f"T0 must be above the WLF singularity T_ref - wlf_c2 = "
+                                     f"{self.wlf_singularity:g} K, got T0 = {self.T0:g} K")
+        elif any(v is not None for v in wlf):
+            raise ParameterError("wlf_c1, wlf_c2 and T_ref need viscosity_law='wlf'")
 
     @property
     def relaxation_time(self):
@@ -90,11 +124,60 @@ class Material:
         """Spring constant of one site ``k = 2 G dx/(1 - ν)`` [N/m] for spacing ``dx`` [m]."""
         return 2.0 * self.shear_modulus * dx / (1.0 - self.poisson)
 
+    @property
+    def wlf_singularity(self):
+        """``T_ref - C2`` [K], where the WLF shift diverges (None for the activation law)."""
+        if self.viscosity_law != "wlf":
+            return None
+        return self.T_ref - self.wlf_c2
+
     def viscosity_at(self, T):
-        """η(T) [Pa s] of Eqs. 27-28 at temperature ``T`` [K] (array or scalar)."""
+        """η(T) [Pa s] of the viscosity law at temperature ``T`` [K] (array or scalar).
+
+        Activation law (Eqs. 27-28): ``η0 (T/T0) exp[Ũ (T0/T - 1)]``, ``T > 0``.
+        WLF: ``η0 a_T(T)/a_T(T0)`` with ``log10 a_T = -C1 (T - T_ref)/(C2 + T - T_ref)``,
+        ``T > T_ref - C2``. Temperatures outside the law's range raise ParameterError.
+        """
         import numpy as np
-        theta = np.asarray(T, dtype=float) / self.T0
+        T = np.asarray(T, dtype=float)
+        if self.viscosity_law == "wlf":
+            if np.any(~(T > self.wlf_singularity)):
+                raise ParameterError(f"T must be above the WLF singularity T_ref - wlf_c2 = "
+                                     f"{self.wlf_singularity:g} K")
+
+            def log10_aT(temp):
+                return -self.wlf_c1 * (temp - self.T_ref) / (self.wlf_c2 + temp - self.T_ref)
+
+            return self.viscosity * 10.0 ** (log10_aT(T) - log10_aT(self.T0))
+        if np.any(~(T > 0.0)):
+            raise ParameterError("T must be > 0 K")
+        theta = T / self.T0
         return self.viscosity * theta * np.exp(self.activation * (1.0 / theta - 1.0))
+
+    def viscosity_law_tuple(self):
+        """The law as the kernels take it (:data:`mdrflash.kernels.VL_FIELDS`):
+        ``ln φ(θ) = α ln θ - p1 (θ - 1)/(θ + p2)`` with ``φ = η(θ T0)/η0``, the admissible
+        ``(θ_lo, θ_hi)``, the series coefficients ``L1..L3`` of ``ln φ`` at θ = 1 and their
+        scale. Activation: ``α = 1, p1 = Ũ, p2 = 0``. WLF, with ``c = C2/T0``,
+        ``r = T_ref/T0``: ``α = 0, p1 = C1 ln10 c/(c + 1 - r), p2 = c - r`` (singular at
+        ``θ = -p2``)."""
+        from .kernels import THETA_MAX, THETA_MIN
+        if self.viscosity_law == "activation":
+            return activation_law_tuple(self.activation)
+        c = self.wlf_c2 / self.T0
+        r = self.T_ref / self.T0
+        p1 = self.wlf_c1 * math.log(10.0) * c / (c + 1.0 - r)
+        p2 = c - r
+        q = 1.0 + p2
+        L1, L2, L3 = -p1 / q, p1 / q ** 2, -p1 / q ** 3
+        # temperatures within 1e-6 T0 of the singularity are not accepted
+        th_lo = max(THETA_MIN, -p2 + 1e-6)
+        return (0.0, p1, p2, th_lo, THETA_MAX, L1, L2, L3, max(abs(L1), abs(L2), abs(L3)))
+
+    def law_slope(self):
+        """``dφ/dθ`` at θ = 1 (``1 - Ũ`` for the activation law): the linear response of
+        the viscosity factor, which the linearised full-contact estimate (Eq. 56) uses."""
+        return self.viscosity_law_tuple()[5]
 
     def with_(self, **changes):
         """A copy with some fields changed (re-validated)."""
@@ -108,6 +191,14 @@ class Material:
             d["lambda_star"] = None
         d.update(changes)
         return Material(**d)
+
+
+def activation_law_tuple(activation):
+    """Kernel tuple (:meth:`Material.viscosity_law_tuple`) of the activation law with
+    ``Ũ = activation``."""
+    from .kernels import THETA_MAX, THETA_MIN
+    U = float(activation)
+    return (1.0, U, 0.0, THETA_MIN, THETA_MAX, 1.0 - U, U - 0.5, 1.0 / 3.0 - U, U)
 
 
 def _conductivity(name, value):

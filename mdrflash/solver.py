@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernels
+from . import kernels, kernels_continuum
 from .errors import ConvergenceError, ParameterError, check_finite_positive
 from .material import Material
 
@@ -28,6 +28,7 @@ FORCE_RTOL = 1e-10
 MAX_PASSES = 200
 POWER_MODELS = ("paper", "dissipated")
 ELASTIC_TERMS = ("trapezoid", "paper")
+SCHEMES = ("paper", "continuum")
 
 _STATUS_TEXT = {
     kernels.ST_OK: "converged",
@@ -59,10 +60,14 @@ class SlideResult:
         ``F_x`` [N].
     indentation : float
         Rigid shift ``z0`` [m].
-    n_contact, contact_fraction, contact_length : int, float, float
-        ``N_c``, ``N_c/N``, ``N_c dx`` [m].
+    n_contact, contact_fraction : int, float
+        ``N_c`` (sites in contact at their vertex) and ``N_c/N``.
+    contact_length : float
+        Measure of the contact set [m]: ``N_c dx`` for the paper scheme, the sum of the
+        segments' contact parts for the continuum scheme.
     contact_slope : float
-        RMS slope over contact sites (Eq. 23), NaN without contact.
+        RMS slope over the contact (Eq. 23; continuum: weighted by each segment's contact
+        measure), NaN without contact.
     rms_slope : float
         Discrete RMS slope of the profile.
     vbar, Fbar : float
@@ -85,6 +90,18 @@ class SlideResult:
         Self-consistency: ``max_i |T_i - T0 - p_i/(2 λ* dx)| / T0``.
     energy_residual : float
         ``(F_x v0 - Σ p)/(F_x v0)`` for the chosen power model (NaN when ``F_x = 0``).
+    released_power : float
+        ``E_free`` [W]: elastic power released where the material is free (the free parts'
+        ``k' v0 (w_a² - w_b²)/2``; paper scheme: the free sites' powers). With the continuum
+        scheme ``Σ p = F_x v0`` exactly for the dissipated power and ``F_x v0 + E_free`` for
+        the paper power.
+    scheme : str
+        ``"paper"`` (sites decide contact, §2) or ``"continuum"`` (exact between sites).
+    contact_part : ndarray or None
+        Continuum scheme: ``(n, 2)`` start and end [m] of segment ``i``'s contact part,
+        measured from site ``i+1`` towards site ``i`` (NaN where there is none).
+    contact_measure : ndarray or None
+        Continuum scheme: contact length of each segment [m].
     """
 
     mu: float
@@ -117,6 +134,10 @@ class SlideResult:
     dT_flash: float | None = None
     residual: float | None = None
     energy_residual: float = float("nan")
+    released_power: float = float("nan")
+    scheme: str = "paper"
+    contact_part: np.ndarray | None = field(default=None, repr=False)
+    contact_measure: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def iterations(self):
@@ -133,7 +154,8 @@ class SlideResult:
         keys = list(self.JSON_KEYS)
         if thermal or (thermal is None and self.T is not None):
             keys += list(self.THERMAL_KEYS)
-        keys += ["converged", "status", "n_clipped", "contact_length", "passes"]
+        keys += ["converged", "status", "n_clipped", "contact_length", "energy_residual",
+                 "scheme", "passes"]
         out = {}
         for key in keys:
             v = getattr(self, key)
@@ -172,7 +194,7 @@ def _one_of(names, values):
 
 def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None, Fbar=None,
           indentation=None, isothermal=True, power="paper", elastic_term="trapezoid",
-          rtol=FORCE_RTOL, strict=True):
+          scheme="paper", rtol=FORCE_RTOL, strict=True):
     """Steady sliding of the Kelvin chain over ``profile`` (PHYSICS.md §2-3).
 
     Parameters
@@ -199,7 +221,12 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
     power : {"paper", "dissipated"}
         Site power model (PHYSICS.md §3).
     elastic_term : {"trapezoid", "paper"}
-        Elastic part of the contact force: ``(w_i + w_{i+1})/2`` (default) or ``w_i``.
+        Elastic part of the contact force: ``(w_i + w_{i+1})/2`` (default) or ``w_i``
+        (paper scheme only; the continuum scheme integrates the force exactly).
+    scheme : {"paper", "continuum"}
+        Discretisation: ``"paper"`` (default, the reproduction: contact decided at the
+        sites, §2) or ``"continuum"`` (the same physics solved exactly between the sites on
+        the piecewise-linear profile, §8: no force jumps, exact energy balance).
     rtol : float
         Relative tolerance of the normal force, in (0, 1e-3].
     strict : bool
@@ -219,6 +246,11 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
         raise ParameterError(f"power must be one of {POWER_MODELS}, got {power!r}")
     if elastic_term not in ELASTIC_TERMS:
         raise ParameterError(f"elastic_term must be one of {ELASTIC_TERMS}, got {elastic_term!r}")
+    if scheme not in SCHEMES:
+        raise ParameterError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
+    if scheme == "continuum" and elastic_term != "trapezoid":
+        raise ParameterError("elastic_term='paper' is an option of scheme='paper' only (the "
+                             "continuum scheme integrates the force over each segment)")
     rtol = check_finite_positive("rtol", rtol)
     if rtol > 1e-3:
         raise ParameterError(f"rtol must be in (0, 1e-3], got {rtol}")
@@ -254,8 +286,9 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
                              "Material, in (0, inf]")
     ctx = _Context(dx=dx, v0=v0, vbar=vb, k=k, tau0=tau0, material=material, power=power,
                    trap=1.0 if elastic_term == "trapezoid" else 0.0, rtol=rtol, strict=strict,
-                   thermal=thermal_solve)
-    results = _solve_rows(rows, h, FN, None if FN is not None else z0_given, ctx)
+                   thermal=thermal_solve, scheme=scheme)
+    solve = _solve_rows if scheme == "paper" else _solve_rows_continuum
+    results = solve(rows, h, FN, None if FN is not None else z0_given, ctx)
     return results if z.ndim == 2 else results[0]
 
 
@@ -272,6 +305,7 @@ class _Context:
     rtol: float
     strict: bool
     thermal: bool
+    scheme: str = "paper"
 
     @property
     def dt(self):
@@ -322,18 +356,26 @@ def _thermal_row(z, slope, m, z0_iso, FN, ctx, w, s, f, c):
     x0 = 1.0 / ctx.vbar
     paper = ctx.power == "paper"
     # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
+    vl = mat.viscosity_law_tuple()
     theta = kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated",
-                               cth, min(mat.activation, 10.0) if mat.activation > 1 else 10.0,
-                               np.empty(z.shape[0]))
+                               cth, _warm_start_max(mat), np.empty(z.shape[0]))
     if FN is None:
         F, _, Fx, ncl, st, bad, _, _ = kernels.thermal_pass(
-            z, slope, z0_iso, m, ctx.k, ctx.trap, x0, mat.activation, cth_k_dt, paper, theta,
+            z, slope, z0_iso, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, paper, theta,
             w, s, f, c)
         return theta, z0_iso, F, Fx, ncl, 1, st, bad
     z0, F, Fx, ncl, passes, st, bad = kernels.solve_force_thermal(
-        z, slope, m, ctx.k, ctx.trap, x0, mat.activation, cth_k_dt, paper, FN, z0_iso,
+        z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, paper, FN, z0_iso,
         ctx.rtol, MAX_PASSES, theta, w, s, f, c)
     return theta, z0, F, Fx, ncl, passes, st, bad
+
+
+def _warm_start_max(mat):
+    """Upper clip of the warm-start temperatures θ: below Ũ for the activation law (where τ
+    falls with T), 10 otherwise."""
+    if mat.viscosity_law == "activation" and mat.activation > 1:
+        return min(mat.activation, 10.0)
+    return 10.0
 
 
 def site_power(w, f, contact, tau, k, dt, model):
@@ -364,9 +406,9 @@ def site_power(w, f, contact, tau, k, dt, model):
 
 
 def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx):
+    """Result of a paper-scheme row (arrays of the pass are copied)."""
     mat = ctx.material
     n = z.shape[0]
-    dt = ctx.dt
     w = w.copy()
     f = f.copy()
     contact = contact.copy()
@@ -376,10 +418,19 @@ def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx)
     T = np.empty(n) if lam is not None else None
     nc, rms, cs, dT_mean, dT_flash, residual = kernels.state_summary(
         z, ctx.dx, w, f, contact, theta if theta is not None else np.empty(0), ctx.tau0,
-        mat.activation, ctx.k, dt, ctx.power == "dissipated", T is not None,
+        mat.viscosity_law_tuple(), ctx.k, ctx.dt, ctx.power == "dissipated", T is not None,
         1.0 / (2.0 * lam * ctx.dx) if T is not None else 0.0, mat.T0, p, tau,
         T if T is not None else np.empty(0))
-    nc = int(nc)
+    released = float(p[~contact].sum())
+    return _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T,
+                   theta, int(nc), nc * ctx.dx, rms, cs, dT_mean, dT_flash, residual, released,
+                   None, None)
+
+
+def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T, theta,
+            nc, contact_length, rms, cs, dT_mean, dT_flash, residual, released, part, measure):
+    """Assemble a :class:`SlideResult` (status, residuals, failure handling)."""
+    n = z.shape[0]
     if T is None:
         dT_mean = dT_flash = residual = None
     else:
@@ -405,10 +456,94 @@ def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx)
         cs = float("nan")
     return SlideResult(
         mu=float(mu), normal_force=float(F), tangential_force=float(Fx), indentation=float(z0),
-        n_contact=nc, contact_fraction=nc / n, contact_length=nc * ctx.dx, contact_slope=cs,
-        rms_slope=rms, vbar=ctx.vbar, Fbar=float(F / (ctx.k * h)) if h > 0 else float("nan"),
+        n_contact=nc, contact_fraction=nc / n, contact_length=float(contact_length),
+        contact_slope=cs, rms_slope=rms, vbar=ctx.vbar,
+        Fbar=float(F / (ctx.k * h)) if h > 0 else float("nan"),
         force_residual=None if force_res is None else float(force_res), n_clipped=ncl,
         converged=bool(ok), status=status, passes=passes, velocity=ctx.v0, dx=ctx.dx,
         isothermal=not ctx.thermal, power_model=ctx.power, w=w, f=f, contact=contact, p=p,
         T=T, tau=tau, dT_mean=dT_mean, dT_flash=dT_flash, residual=residual,
-        energy_residual=float(e_res))
+        energy_residual=float(e_res), released_power=float(released), scheme=ctx.scheme,
+        contact_part=part, contact_measure=measure)
+
+
+# --------------------------------------------------------------------------------------
+# continuum scheme (§8)
+# --------------------------------------------------------------------------------------
+
+def _solve_rows_continuum(rows, h, FN, z0_given, ctx):
+    KC = kernels_continuum
+    nr, n = rows.shape
+    slopes = np.ascontiguousarray(rows - np.roll(rows, -1, axis=1)) / ctx.dx
+    ms = np.argmax(rows, axis=1).astype(np.int64)
+    t = ctx.vbar  # τ0/dt
+    paper = ctx.power == "paper"
+    W = np.empty((nr, n))
+    Fo = np.empty((nr, n))
+    C = np.empty((nr, n), dtype=np.bool_)
+    Lo = np.empty((nr, n))
+    Po = np.empty((nr, n))
+    Efo = np.empty((nr, n))
+    S1 = np.empty((nr, n))
+    S2 = np.empty((nr, n))
+    out = np.empty((nr, 6))
+    if FN is not None:
+        KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES, W,
+                             Fo, C, Lo, Po, Efo, S1, S2, out)
+    else:
+        for r in range(nr):
+            F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
+                                            True, W[r], Fo[r], C[r], Lo[r], Po[r], Efo[r],
+                                            S1[r], S2[r], paper)
+            out[r] = (z0_given, F, Fx, Et, 1, st)
+    results = []
+    mat = ctx.material
+    pscale = ctx.k / ctx.dt
+    temps = mat.lambda_star is not None
+    inv_C = np.array([1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0])
+    for r in range(nr):
+        z0, F, Fx, Et, passes, st = out[r]
+        theta = None
+        bad = -1
+        if ctx.thermal:
+            theta, z0, F, Fx, Et, extra, st, bad = _thermal_row_continuum(
+                rows[r], slopes[r], ms[r], z0, None if FN is None else FN[r], ctx, W[r],
+                Fo[r], C[r], Lo[r], Po[r], Efo[r], S1[r], S2[r], inv_C)
+            passes += extra
+        z = rows[r]
+        tau = np.empty(n)
+        p = np.empty(n)
+        T = np.empty(n) if temps else None
+        nc, lc, rms, cs, dT_mean, dT_flash, residual = KC.state_summary(
+            z, ctx.dx, C[r], Lo[r], Po[r], theta if theta is not None else np.empty(0),
+            ctx.tau0, mat.viscosity_law_tuple(), pscale, inv_C, mat.T0, temps, tau, p,
+            T if T is not None else np.empty(0))
+        part = np.stack([S1[r], S2[r]], axis=1) * ctx.dx
+        part[S1[r] < 0.0] = np.nan
+        results.append(_result(z, h[r], z0, F, Fx, 0, int(passes), int(st), bad,
+                               None if FN is None else FN[r], ctx, W[r], Fo[r], C[r], p, tau,
+                               T, theta, int(nc), lc, rms, cs, dT_mean, dT_flash, residual,
+                               pscale * Et, part, Lo[r] * ctx.dx))
+    return results
+
+
+def _thermal_row_continuum(z, slope, m, z0_iso, FN, ctx, w, f, c, L, P, Ef, S1, S2, inv_C):
+    KC = kernels_continuum
+    mat = ctx.material
+    n = z.shape[0]
+    K0 = ctx.k / ctx.dt * inv_C[0] / mat.T0  # K = k/(dt C T0)
+    vl = mat.viscosity_law_tuple()
+    paper = ctx.power == "paper"
+    # warm start: the temperatures of the isothermal state (P holds its scaled powers)
+    theta = np.clip(1.0 + K0 * P, 2.0 * vl[3], _warm_start_max(mat))
+    s = np.empty(n)
+    Kc = np.empty(0)
+    if FN is None:
+        F, _, Fx, Et, st, bad = KC.thermal_pass(z, slope, z0_iso, m, ctx.k, ctx.vbar, vl, K0,
+                                                Kc, paper, theta, w, s, f, c, L, P, Ef, S1,
+                                                S2)
+        return theta, z0_iso, F, Fx, Et, 1, st, bad
+    z0, F, Fx, Et, passes, st, bad = KC.solve_force_thermal(
+        z, slope, m, ctx.k, ctx.vbar, vl, K0, Kc, paper, FN, z0_iso, ctx.rtol, MAX_PASSES,
+        theta, w, s, f, c, L, P, Ef, S1, S2)
+    return theta, z0, F, Fx, Et, passes, st, bad

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import mdrflash as m
+from mdrflash.material import activation_law_tuple as VL
 from mdrflash import analytic, kernels, reference
 from conftest import DX, H_RMS, profile
 
@@ -263,14 +264,14 @@ def test_no_positive_temperature_raises():
 def test_site_roots_unique_and_bracketed():
     # contact branch: θ - a - b φ(θ) = 0, unique root below Ũ, found from far warm starts
     for a, b in [(1.0, 1e-3), (0.7, 0.05), (1.2, 0.0)]:
-        roots = [kernels._root_contact(a, b, 8.67, t0)[0] for t0 in (0.1, 1.0, 5.0)]
+        roots = [kernels._root_contact(a, b, VL(8.67), t0)[0] for t0 in (0.1, 1.0, 5.0)]
         assert np.ptp(roots) <= 1e-13
         th = roots[0]
         assert abs(th - a - b * th * math.exp(8.67 * (1 / th - 1))) <= 1e-13
-    th, _, ok = kernels._root_contact(-0.5, 0.1, 0.0, 1.0)
+    th, _, ok = kernels._root_contact(-0.5, 0.1, VL(0.0), 1.0)
     assert not ok
     # free branch root lies in [1, 1 + c]
-    th, ph, e, ok = kernels._root_free(0.05, 0.5, 8.67, 1.0)
+    th, ph, e, ok = kernels._root_free(0.05, 0.5, VL(8.67), 1.0)
     assert abs(ph - th * math.exp(8.67 * (1 / th - 1))) <= 1e-15 and abs(e - math.exp(-0.5 / ph)) <= 1e-15
     assert ok and 1.0 <= th <= 1.05
     assert abs(th - 1 - 0.05 * (1 - math.exp(-1.0 / (th * math.exp(8.67 * (1 / th - 1)))))) <= 1e-14
@@ -335,7 +336,7 @@ def test_free_series_matches_precise_root(x0, U):
     the root of the free-branch equation to rounding: θ to 1e-16 (absolute, θ ~ 1), the
     relaxation factor e = exp(-dt/τ) to rounding, 4e-16 (1 + x0) relative (the exponent
     x0/φ carries a relative rounding error, i.e. an absolute one ∝ x0)."""
-    c_fast, a1, a2, a3, b1, b2 = kernels._free_series(x0, U)
+    c_fast, a1, a2, a3, b1, b2 = kernels._free_series(x0, VL(U))
     e0 = math.exp(-x0)
     for frac in (1.0, 0.3, 1e-3, 1e-9):
         c = c_fast * frac
@@ -362,7 +363,7 @@ def test_free_sites_solve_their_equation_to_rounding(power, vbar, Fbar, U, lam, 
     c = mt.stiffness(DX) * u ** 2 / (2 * dt) / (2 * mt.lambda_star * DX * T0)
     theta = r.T / T0
     g = (theta - 1.0) + c * np.expm1(-2.0 * dt / r.tau)
-    series = free & (c <= kernels._free_series(1 / vbar, mt.activation)[0])
+    series = free & (c <= kernels._free_series(1 / vbar, mt.viscosity_law_tuple())[0])
     assert series.sum() >= 0.9 * free.sum()
     assert np.max(np.abs(g[series])) <= 4e-16
     assert np.max(np.abs(g[free])) <= 1e-14
@@ -389,7 +390,7 @@ def test_site_power_kernel_matches_numpy_formula(power):
     U, tau0, T0_, lam = 8.67, 1e-2, 300.0, 1e-6
     p, tt, T = np.empty(n), np.empty(n), np.empty(n)
     nc, rms, cs, dTm, dTf, res = kernels.state_summary(
-        z, DX, w, f, contact, theta, tau0, U, k, dt, power == "dissipated", True,
+        z, DX, w, f, contact, theta, tau0, VL(U), k, dt, power == "dissipated", True,
         1 / (2 * lam * DX), T0_, p, tt, T)
     tau_ref = tau0 * theta * np.exp(U * (1 / theta - 1))
     p_ref = m.solver.site_power(w, f, contact, tau_ref, k, dt, power)
@@ -467,7 +468,7 @@ def test_phi_series_near_one(U):
         dd = th - 1.0
         exact = math.exp(math.log1p(dd) - U * dd / th)
         tol = 4.5e-16 if abs(dd) <= 1e-5 else 2.3e-16 * (2.0 + U)
-        assert abs(kernels._phi_near1(th, U) / exact - 1.0) <= tol
+        assert abs(kernels._phi_near1(th, VL(U)) / exact - 1.0) <= tol
 
 
 def test_regression_vanishing_newton_step_without_upper_bracket():

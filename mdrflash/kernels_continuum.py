@@ -1,0 +1,713 @@
+"""Compiled (numba) kernels of the continuum-consistent scheme (``scheme="continuum"``).
+
+The same Kelvin chain as :mod:`mdrflash.kernels`, solved exactly *between* the sites: a
+continuous Kelvin foundation (stiffness ``k' = k/dx`` per unit length) over the
+piecewise-linear rigid profile through the samples (docs: model/continuum). In full contact it
+is identical to the paper's scheme; in partial contact it has no force jumps, every site
+equation is continuous in its temperature, and the energy balance holds exactly.
+
+Conventions
+-----------
+* Segment ``i`` runs from site ``i+1`` (``σ = 0``) to site ``i`` (``σ = 1``), the way the
+  material moves; ``σ = s/dx``. On it ``d(σ) = d_a + Δ σ`` with ``d_a = d_{i+1}``,
+  ``Δ = d_i - d_{i+1} = z_i - z_{i+1}`` and the segment's relaxation ``t = τ_i/dt``
+  (``x = 1/t = dt/τ_i``, ``E = exp(-x)``): free material relaxes as ``w = w_a exp(-x σ)``.
+* Touchdown at the first zero of the convex gap ``G(σ) = w_a exp(-xσ) - d(σ)``; in contact
+  ``w = d`` while the force density ``ρ(σ) = d(σ) + Δ t`` (``k'(d + ℓ D)`` in units of ``k'``)
+  is ``>= 0``; separation where ``ρ = 0`` (only for ``Δ < 0``), tangentially, so no second
+  touchdown on the segment.
+* Per segment (stored at site ``i``), in scaled units: ``fk = f/k = ∫_contact ρ dσ``,
+  ``L`` = contact measure in units of ``dx``, the contact dissipation
+  ``Pd = Δ² t L`` and the free-part release ``Ef = Σ (w_a² - w_b²)/2`` (both in m², power
+  ``= (k/dt) ×``): dissipated power ``P = Pd + Ef``, the paper's power ``P = Δ fk + Ef``.
+* Vertex ``m`` (largest ``z``) is in contact at the end of its segment whatever comes before,
+  so one pass ``m-1, m-2, ...`` (wrapping) with segment ``m`` last is the exact steady state.
+* Every total derivative along ``z0`` carries ``dd/dz0 = 1`` and ``dw_a/dz0 = s_a`` (the
+  upstream deflection's slope); ``_t`` suffixes are partial derivatives in ``t``.
+
+Touchdown root (:func:`_touchdown`): the gap is convex on a segment, so Newton's method
+started left of the first zero converges to it monotonically from the left, never
+overshooting. The iteration is done on ``h(σ) = ln(w(σ)/d(σ))`` — convex as well
+(``-ln d`` is convex for linear ``d``) and nearly linear where the exponential dominates,
+so it converges in a few steps where Newton on ``G`` itself would crawl (``G`` is steep
+and curved for ``x`` up to ~100, i.e. ``v̄ = 0.01``). Where ``d <= 0`` at an iterate the step
+is taken on ``G``. The root is found to a relative step of 4 ε; it costs one ``exp`` and
+one ``log`` per iteration (typically 3-6 iterations) and is needed once per touchdown,
+i.e. about once per contact per pass.
+
+The plain-Python twin used by the tests is :mod:`mdrflash.reference_continuum`.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .kernels import (NEWTON_TOL, ST_MAXIT, ST_NO_TEMPERATURE, ST_OK, TINY, _dphi,
+                      _free_series, _next_z0, _phi, _root_contact, _root_free)
+
+EPS = 2.220446049250313e-16
+TOUCH_MAXIT = 100  # a safety net; 3-6 iterations are typical
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _touchdown(wa, da, Dl, x, hi):
+    """First zero ``σ1`` in ``(0, hi]`` of ``G(σ) = w_a exp(-xσ) - d_a - Δσ``.
+
+    ``G(0) > 0`` and ``G(hi) <= 0`` (``hi = 1``, or the gap's minimum when ``G(1) > 0``).
+    Returns ``(σ1, exp(-x σ1))``.
+    """
+    s = 0.0
+    for _ in range(TOUCH_MAXIT):
+        ex = math.exp(-x * s)
+        w = wa * ex
+        d = da + Dl * s
+        if d > 0.0 and w > 0.0:
+            h = math.log(w / d)
+            dh = -x - Dl / d
+            if h <= 0.0:
+                return s, ex
+            step = -h / dh if dh < 0.0 else np.inf
+        else:
+            g = w - d
+            dg = -x * w - Dl
+            if g <= 0.0:
+                return s, ex
+            step = -g / dg if dg < 0.0 else np.inf
+        nxt = s + step
+        if not (nxt < hi):
+            nxt = 0.5 * (s + hi)  # safeguard (not reached for a convex gap but for rounding)
+        if nxt - s <= 4.0 * EPS * nxt:
+            return nxt, math.exp(-x * nxt)
+        s = nxt
+    return s, math.exp(-x * s)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _segment(da, di, Dl, t, x, E, wa, sa, inc):
+    """Exact state of one segment and its derivatives (see the module conventions).
+
+    ``inc``: the material enters in contact (then ``w_a = d_a``, ``s_a = 1``); otherwise it
+    enters free with deflection ``wa`` and slope ``sa = dw_a/dz0``.
+
+    Returns ``(fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z, wb, wb_t, wb_z, out_contact,
+    L, s1, s2)``: scaled force, contact dissipation and free release with their partial
+    derivatives in ``t`` and total derivatives in ``z0``; exit deflection and its
+    derivatives; whether the material leaves in contact; contact measure; and the contact
+    part ``[s1, s2]`` (``-1, -1`` when there is none).
+    """
+    x2 = x * x
+    if inc:
+        rb = di + Dl * t
+        if rb >= 0.0:  # in contact over the whole segment (always for Δ >= 0)
+            return (0.5 * (da + di) + Dl * t, Dl, 1.0, Dl * Dl * t, Dl * Dl, 0.0,
+                    0.0, 0.0, 0.0, di, 0.0, 1.0, True, 1.0, 0.0, 1.0)
+        ad = -Dl
+        ra = da + Dl * t
+        if ra <= 0.0:  # separates at the entry: free from d_a
+            wb = da * E
+            return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    0.5 * (da * da - wb * wb), -wb * wb * x2, da - wb * E,
+                    wb, wb * x2, E, False, 0.0, -1.0, -1.0)
+        # contact from the entry to the separation point σ2 where ρ = 0, then free
+        s2 = ra / ad
+        ws = ad * t
+        r = 1.0 - s2
+        er = math.exp(-x * r)
+        wb = ws * er
+        wb_t = wb * x2 * r
+        return (0.5 * ra * ra / ad, -ra, s2, ad * t * ra, ad * (ra - ad * t), ad * t,
+                0.5 * (ws * ws - wb * wb), ws * ad - wb * wb_t, -wb * er,
+                wb, wb_t, er, False, s2, 0.0, s2)
+    wf = wa * E
+    dmax = max(da, di)
+    touch = False
+    hi = 1.0
+    if dmax > 0.0 and dmax >= wf:
+        if wf - di <= 0.0:
+            touch = True
+        elif Dl < 0.0 and -x * wf - Dl > 0.0:
+            # the gap has its minimum inside the segment, at w(σ*) = |Δ| t
+            ad = -Dl
+            arg = x * wa / ad
+            if arg > 1.0:
+                ss = math.log(arg) / x
+                if ad * t - (da + Dl * ss) < 0.0:
+                    touch = True
+                    hi = ss
+    if not touch:
+        wb_t = wf * x2
+        wb_z = E * sa
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                0.5 * (wa * wa - wf * wf), -wf * wb_t, wa * sa - wf * wb_z,
+                wf, wb_t, wb_z, False, 0.0, -1.0, -1.0)
+    s1, e1 = _touchdown(wa, da, Dl, x, hi)
+    w1 = da + Dl * s1
+    r1 = w1 + Dl * t
+    if r1 < TINY:
+        r1 = TINY  # tangency at rounding level: the contact part is empty
+    # σ1 moves with t and z0: r1 σ1_t = w1 σ1 x, r1 σ1_z = t (s_a e1 - 1) (implicit G = 0)
+    r1s1_t = w1 * s1 * x
+    r1s1_z = t * (sa * e1 - 1.0)
+    s1_t = r1s1_t / r1
+    s1_z = r1s1_z / r1
+    w1_z = 1.0 + Dl * s1_z
+    Ef = 0.5 * (wa * wa - w1 * w1)
+    Ef_t = -w1 * Dl * s1_t
+    Ef_z = wa * sa - w1 * w1_z
+    rb = di + Dl * t
+    if rb >= 0.0:  # touchdown, then in contact to the end of the segment
+        L = 1.0 - s1
+        return (L * 0.5 * (r1 + rb), Dl * L - r1s1_t, L - r1s1_z,
+                Dl * Dl * t * L, Dl * Dl * (L - t * s1_t), -Dl * Dl * t * s1_z,
+                Ef, Ef_t, Ef_z, di, 0.0, 1.0, True, L, s1, 1.0)
+    # touchdown, separation at σ2 = (d_a + Δ t)/|Δ| (where d = |Δ| t), then free
+    ad = -Dl
+    s2 = (da + Dl * t) / ad
+    if s2 < s1:
+        s2 = s1
+    r1_t = Dl * (s1_t + 1.0)
+    r1r1_t = Dl * (r1s1_t + r1)
+    r1_z = w1_z
+    ws = ad * t
+    r = 1.0 - s2
+    er = math.exp(-x * r)
+    wb = ws * er
+    wb_t = wb * x2 * r
+    return (0.5 * r1 * r1 / ad, r1r1_t / ad, r1 * r1_z / ad,
+            ad * t * r1, ad * (r1 + t * r1_t), ad * t * r1_z,
+            Ef + 0.5 * (ws * ws - wb * wb), Ef_t + ws * ad - wb * wb_t, Ef_z - wb * er,
+            wb, wb_t, er, False, s2 - s1, s1, s2)
+
+
+@njit(cache=True, nogil=True)
+def full_contact_threshold(z, t):
+    """Smallest ``z0`` with full contact at uniform ``t = τ/dt``: every segment with
+    ``Δ < 0`` keeps ``ρ(1) = d_i + Δ t >= 0``, i.e. ``z0 >= max_i (t max(z_{i+1} - z_i, 0)
+    - z_i)``."""
+    n = z.shape[0]
+    best = -np.inf
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        up = z[j] - z[i]
+        v = (t * up if up > 0.0 else 0.0) - z[i]
+        if v > best:
+            best = v
+    return best
+
+
+@njit(cache=True, nogil=True)
+def ring_pass(z, slope, z0, m, t, k, store, w, f, c, L, P, Ef, S1, S2, paper):
+    """One exact steady pass at fixed ``z0`` and uniform ``t = τ/dt``.
+
+    Returns ``(F, dF/dz0, Fx, E_free, status)`` with ``F = k Σ fk``, ``E_free`` the total
+    free release (scaled, m²; power ``(k/dt) E_free``) and status 0 (or ``ST_MAXIT`` if the
+    last segment does not end in contact, which would mean a broken invariant). With
+    ``store`` the site arrays are filled: vertex deflection ``w`` [m], force ``f`` [N],
+    vertex contact ``c``, contact measure ``L`` [units of dx], scaled power ``P`` of the
+    chosen model (``paper``: ``Δ fk + Ef``, else ``Pd + Ef``), scaled free release ``Ef``
+    and the contact part ``S1, S2`` (in units of dx, -1 where none).
+    """
+    n = z.shape[0]
+    dm = z[m] + z0
+    if dm <= 0.0:
+        if store:
+            for i in range(n):
+                w[i] = 0.0
+                f[i] = 0.0
+                c[i] = False
+                L[i] = 0.0
+                P[i] = 0.0
+                Ef[i] = 0.0
+                S1[i] = -1.0
+                S2[i] = -1.0
+        return 0.0, 0.0, 0.0, 0.0, 0
+    x = 1.0 / t
+    E = math.exp(-x)
+    F = 0.0
+    dF = 0.0
+    Fx = 0.0
+    Etot = 0.0
+    wa = dm
+    sa = 1.0
+    inc = True
+    da = dm
+    i = m
+    status = 0
+    for _ in range(n):
+        i -= 1
+        if i < 0:
+            i = n - 1
+        di = z[i] + z0
+        Dl = di - da
+        if not inc and wa == 0.0 and di <= 0.0 and da <= 0.0:
+            # relaxed material over a segment below the material: nothing happens
+            if store:
+                w[i] = 0.0
+                f[i] = 0.0
+                c[i] = False
+                L[i] = 0.0
+                P[i] = 0.0
+                Ef[i] = 0.0
+                S1[i] = -1.0
+                S2[i] = -1.0
+            da = di
+            continue
+        (fk, _, fk_z, Pd, _, _, ef, _, _, wb, _, wb_z, outc, Li, s1, s2) = _segment(
+            da, di, Dl, t, x, E, wa, sa, inc)
+        F += fk
+        dF += fk_z
+        Fx += fk * slope[i]
+        Etot += ef
+        if wb < TINY:
+            wb = 0.0
+            wb_z = 0.0
+        if store:
+            w[i] = wb
+            f[i] = k * fk
+            c[i] = outc
+            L[i] = Li
+            P[i] = (Dl * fk if paper else Pd) + ef
+            Ef[i] = ef
+            S1[i] = s1
+            S2[i] = s2
+        wa = wb
+        sa = wb_z
+        inc = outc
+        da = di
+    if not inc:
+        status = ST_MAXIT  # the vertex of largest d must be in contact: broken invariant
+    return k * F, k * dF, k * Fx, Etot, status
+
+
+@njit(cache=True, nogil=True)
+def solve_force(z, slope, m, t, k, FN, rtol, maxit):
+    """Force control at uniform ``t``: find ``z0`` with ``Σ f = FN``.
+
+    ``Σ f(z0)`` is continuous and non-decreasing (strictly increasing once anything
+    touches), piecewise smooth; safeguarded Newton with its exact slope, bracketed between
+    no contact (``z0 = -max z``) and the full-contact threshold, beyond which
+    ``Σ f = k n (z0 + mean z)`` exactly. Returns ``(z0, F, Fx, passes, status)``.
+    """
+    n = z.shape[0]
+    e0 = np.empty(0)
+    b0 = np.empty(0, dtype=np.bool_)
+    lo = -z[m]
+    Flo = 0.0
+    hi = full_contact_threshold(z, t)
+    F, dF, Fx, _, st = ring_pass(z, slope, hi, m, t, k, False, e0, e0, b0, e0, e0, e0, e0,
+                                 e0, False)
+    passes = 1
+    tol = rtol * FN
+    if F <= FN:
+        z0 = max(hi, FN / (k * n) - np.mean(z))
+        F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0, e0,
+                                     e0, e0, False)
+        passes += 1
+        if abs(F - FN) <= tol:
+            return z0, F, Fx, passes, st
+        while F < FN and passes < maxit:
+            lo = z0
+            Flo = F
+            z0 = z0 + 2.0 * (z0 + z[m]) + 1e-300
+            F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0,
+                                         e0, e0, e0, False)
+            passes += 1
+        hi = z0
+    Fhi = F
+    z0 = hi
+    step1 = np.inf
+    step2 = np.inf
+    while passes < maxit:
+        znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+        step2 = step1
+        step1 = abs(znew - z0)
+        z0 = znew
+        F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0, e0,
+                                     e0, e0, False)
+        passes += 1
+        if st != 0:
+            return z0, F, Fx, passes, st
+        if abs(F - FN) <= tol:
+            return z0, F, Fx, passes, ST_OK
+        if F < FN:
+            lo = z0
+            Flo = F
+        else:
+            hi = z0
+            Fhi = F
+        if hi - lo <= 4.0 * EPS * max(abs(lo), abs(hi)):
+            # Σ f is continuous: the bracket closed at rounding level; the nearer end is the
+            # root to the precision of z0 (reported with its residual)
+            z0 = lo if FN - Flo < Fhi - FN else hi
+            F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0,
+                                         e0, e0, e0, False)
+            passes += 1
+            return z0, F, Fx, passes, ST_OK if abs(F - FN) <= tol else ST_MAXIT
+    return z0, F, Fx, passes, ST_MAXIT
+
+
+# --------------------------------------------------------------------------------------
+# thermal coupling
+# --------------------------------------------------------------------------------------
+# Dimensionless temperature θ = T/T0, viscosity factor φ(θ) (the law ``vl`` of
+# :data:`mdrflash.kernels.VL_FIELDS`), t = t0 φ with t0 = τ0/dt = v̄. Site i's equation is
+# g(θ) = θ - 1 - K_i P_i(θ) = 0, K_i = k/(dt C_i T0) (C_i = 2 λ* dx, the site's conductance
+# [W/K]), P_i the segment's scaled power at t = t0 φ(θ) given the (already solved) upstream
+# state. P_i is continuous in θ (touchdown and separation points move continuously), so g
+# has a root wherever a positive temperature exists. Two cases carry almost every segment and
+# are the paper scheme's site equations: free throughout (g = θ - 1 - c (1 - exp(-2 x0/φ)),
+# c = K w_a²/2) and in contact throughout (g = θ - a - b φ, a = 1 + K Δ(d_a + d_i)/2 for the
+# paper power, else 1; b = K Δ² t0). Their roots are taken when the segment keeps that
+# state at the root (no touchdown / no separation at the root's t); otherwise the segment
+# is mixed and g is solved by a bracketed Newton iteration with dg/dθ from the segment's
+# exact partial derivatives.
+
+MIXED_MAXIT = 200
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z):
+    """Scaled power of the chosen model and its partials: paper ``Δ fk + Ef``, dissipated
+    ``Pd + Ef``."""
+    if paper:
+        return Dl * fk + Ef, Dl * fk_t + Ef_t, Dl * fk_z + Ef_z
+    return Pd + Ef, Pd_t + Ef_t, Pd_z + Ef_z
+
+
+@njit(cache=True, nogil=True)
+def _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0):
+    """Root of ``g(θ) = θ - 1 - K P(θ)`` for a segment whose state changes with θ.
+
+    Bracketed Newton from ``th0`` on the admissible range ``(θ_lo, θ_hi)`` of the law, with
+    ``dg/dθ = 1 - K (∂P/∂t) t0 φ'(θ)`` (exact); bisection where Newton leaves the bracket,
+    outward steps while one end is not yet bracketed. Converged when ``|g| <= 4 ε θ`` at an
+    evaluated point, or after a Newton step below ``NEWTON_TOL θ`` (then evaluated once
+    more). Returns ``(θ, φ, ok)``.
+    """
+    lo = vl[3]
+    hi = vl[4]
+    lo_ok = False  # g(lo) < 0 verified
+    hi_ok = False  # g(hi) > 0 verified
+    th = min(max(th0, lo + 1e-3 * (1.0 - lo)), 0.5 * (1.0 + hi))
+    last = False
+    for _ in range(MIXED_MAXIT):
+        ph = _phi(th, vl)
+        t = t0 * ph
+        x = 1.0 / t
+        (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z, _, _, _, _, _, _, _) = _segment(
+            da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
+        P, P_t, _ = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z)
+        g = th - 1.0 - K * P
+        if last or abs(g) <= 4.0 * EPS * th:
+            return th, ph, True
+        if g < 0.0:
+            lo = th
+            lo_ok = True
+        else:
+            hi = th
+            hi_ok = True
+        dg = 1.0 - K * P_t * t0 * _dphi(th, ph, vl)
+        nxt = th - g / dg if dg > 0.0 else np.nan
+        if not (nxt > lo and nxt < hi):
+            if g < 0.0 and not hi_ok:
+                nxt = min(2.0 * th, 0.5 * (th + hi)) if th < hi else np.nan
+            elif g > 0.0 and not lo_ok:
+                nxt = max(0.5 * th, 0.5 * (th + lo)) if th > lo else np.nan
+            else:
+                nxt = 0.5 * (lo + hi)
+            if not (nxt == nxt) or (hi - lo) <= 4.0 * EPS * hi:
+                # an end of the admissible range reached without a sign change
+                return th, ph, lo_ok and hi_ok
+        elif abs(nxt - th) <= NEWTON_TOL * th:
+            last = True
+        th = nxt
+    return th, _phi(th, vl), False
+
+
+@njit(cache=True, nogil=True)
+def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, Ef, S1,
+                 S2):
+    """One exact steady pass at fixed ``z0`` with every segment at its own temperature.
+
+    ``K0 = k/(dt C T0)`` (uniform conductance) or, if ``Kc`` is not empty, ``K_i = Kc[i]``.
+    ``theta`` holds the warm start on entry and the self-consistent θ on exit; ``s`` gets
+    the total derivative ``dw/dz0`` (thermal feedback included); the other arrays as in
+    :func:`ring_pass` (always stored). Returns ``(F, dF/dz0, Fx, E_free, status,
+    bad_site)``; status ``ST_NO_TEMPERATURE`` where a site has no admissible root.
+    """
+    n = z.shape[0]
+    per_site = Kc.shape[0] == n
+    dm = z[m] + z0
+    if dm <= 0.0:
+        for i in range(n):
+            w[i] = 0.0
+            s[i] = 0.0
+            f[i] = 0.0
+            c[i] = False
+            L[i] = 0.0
+            P[i] = 0.0
+            Ef[i] = 0.0
+            S1[i] = -1.0
+            S2[i] = -1.0
+            theta[i] = 1.0
+        return 0.0, 0.0, 0.0, 0.0, 0, -1
+    x0 = 1.0 / t0
+    e0 = math.exp(-x0)
+    c_fast, a1, a2, a3, b1, b2 = _free_series(x0, vl)
+    kc = 0.5 * K0  # c = kc u²: the series in powers of u² (uniform conductance)
+    u2_fast = c_fast / kc if kc > 0.0 else np.inf
+    ba1 = a1 * kc
+    ba2 = a2 * kc * kc
+    ba3 = a3 * kc * kc * kc
+    be1 = e0 * b1 * kc
+    be2 = e0 * b2 * kc * kc
+    if kc > 0.0:
+        u2_cold = min(u2_fast, 1e-17 * e0 / (abs(be1) + u2_fast * abs(be2) + 1e-300))
+    else:
+        u2_cold = np.inf
+    F = 0.0
+    dF = 0.0
+    Fx = 0.0
+    Etot = 0.0
+    status = 0
+    bad = -1
+    wa = dm
+    sa = 1.0
+    inc = True
+    da = dm
+    i = m
+    for _ in range(n):
+        i -= 1
+        if i < 0:
+            i = n - 1
+        di = z[i] + z0
+        Dl = di - da
+        Ki = Kc[i] if per_site else K0
+        dmax = max(da, di)
+        done = False
+        if not inc and Ki == K0:
+            u2 = wa * wa
+            if u2 < 1e-290:
+                u2 = 0.0
+            if u2 <= u2_cold and dmax <= 0.0:
+                # heating changes e by less than 1e-17: e = e0 to rounding
+                wb = e0 * wa
+                sb = sa * (e0 + 2.0 * u2 * be1)
+                th = 1.0 + u2 * (ba1 + u2 * ba2)
+                done = True
+            elif u2 <= u2_fast:
+                e = e0 + u2 * (be1 + u2 * be2)
+                wb = e * wa
+                if dmax < wb or dmax <= 0.0:
+                    sb = sa * (e + 2.0 * u2 * (be1 + 2.0 * u2 * be2))
+                    th = 1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3))
+                    done = True
+            if done:
+                ef = 0.5 * (wa * wa - wb * wb)
+                if wb < TINY:
+                    wb = 0.0
+                    sb = 0.0
+                w[i] = wb
+                s[i] = sb
+                f[i] = 0.0
+                c[i] = False
+                L[i] = 0.0
+                P[i] = ef
+                Ef[i] = ef
+                S1[i] = -1.0
+                S2[i] = -1.0
+                theta[i] = th
+                Etot += ef
+                wa = wb
+                sa = sb
+                da = di
+                continue
+        # one of the two closed-form branches, kept when the segment keeps its state there
+        th = -1.0
+        ok = True
+        if inc:
+            a = 1.0 + (Ki * Dl * 0.5 * (da + di) if paper else 0.0)
+            b = Ki * Dl * Dl * t0
+            thb, ph, ok = _root_contact(a, b, vl, theta[i])
+            if ok and (Dl >= 0.0 or di + Dl * t0 * ph >= 0.0):
+                th = thb
+        else:
+            thb, ph, e, ok = _root_free(Ki * wa * wa * 0.5, x0, vl, theta[i])
+            if ok:
+                wf = e * wa
+                if dmax < wf or dmax <= 0.0:
+                    th = thb
+                else:
+                    t = t0 * ph
+                    r = _segment(da, di, Dl, t, 1.0 / t, e, wa, sa, inc)
+                    if r[14] < 0.0:  # no touchdown at this temperature
+                        th = thb
+        if th < 0.0:
+            th, ph, ok = _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, Ki, paper,
+                                     theta[i] if ok else 1.0)
+            if not ok and status == 0:
+                status = ST_NO_TEMPERATURE
+                bad = i
+        t = t0 * ph
+        x = 1.0 / t
+        (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
+         s2) = _segment(da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
+        Pi, P_t, P_z = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z)
+        # total derivatives along z0: dθ/dz0 = K P_z/(1 - K P_t t_θ), t_θ = t0 φ'(θ)
+        t_th = t0 * _dphi(th, ph, vl)
+        den = 1.0 - Ki * P_t * t_th
+        dth = Ki * P_z / den if den > 1e-12 else 0.0
+        dfk = fk_z + fk_t * t_th * dth
+        sb = wb_z + wb_t * t_th * dth
+        if wb < TINY:
+            wb = 0.0
+            sb = 0.0
+        F += fk
+        dF += dfk
+        Fx += fk * slope[i]
+        Etot += ef
+        w[i] = wb
+        s[i] = sb
+        f[i] = k * fk
+        c[i] = outc
+        L[i] = Li
+        P[i] = Pi
+        Ef[i] = ef
+        S1[i] = s1
+        S2[i] = s2
+        theta[i] = th
+        wa = wb
+        sa = sb
+        inc = outc
+        da = di
+    if not inc and status == 0:
+        status = ST_MAXIT  # the vertex of largest d must be in contact: broken invariant
+        bad = m
+    return k * F, k * dF, k * Fx, Etot, status, bad
+
+
+@njit(cache=True, nogil=True)
+def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rtol, maxit,
+                        theta, w, s, f, c, L, P, Ef, S1, S2):
+    """Force control of the self-consistent thermal state (continuum scheme).
+
+    ``Σ f(z0)`` is continuous (every segment's state is), so a safeguarded Newton iteration
+    with the exact total slope of :func:`thermal_pass`, bracketed, reaches every target.
+    Starts at ``z0_start`` (the isothermal solution) with ``theta`` as the warm start. Where
+    thermal softening makes ``Σ f`` fall with ``z0`` and Newton's step vanishes before an
+    upper bracket exists, the search expands upwards by growing steps. Returns
+    ``(z0, F, Fx, E_free, passes, status, bad_site)``; the arrays hold the returned state.
+    """
+    lo = -z[m]
+    Flo = 0.0
+    z0 = z0_start
+    F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
+                                          w, s, f, c, L, P, Ef, S1, S2)
+    passes = 1
+    if st != 0:
+        return z0, F, Fx, Et, passes, st, bad
+    tol = rtol * FN
+    hi = np.inf
+    Fhi = np.inf
+    span = z[m] - np.min(z)
+    grow = 1e-6 * span
+    step1 = np.inf
+    step2 = np.inf
+    while passes < maxit:
+        if abs(F - FN) <= tol:
+            return z0, F, Fx, Et, passes, ST_OK, bad
+        if F < FN:
+            lo = z0
+            Flo = F
+        else:
+            hi = z0
+            Fhi = F
+        if hi < np.inf and hi - lo <= 4.0 * EPS * max(abs(lo), abs(hi)):
+            z0 = lo if FN - Flo < Fhi - FN else hi
+            F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
+                                                  theta, w, s, f, c, L, P, Ef, S1, S2)
+            passes += 1
+            if st != 0:
+                return z0, F, Fx, Et, passes, st, bad
+            return z0, F, Fx, Et, passes, ST_OK if abs(F - FN) <= tol else ST_MAXIT, bad
+        znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+        if hi == np.inf and znew - z0 <= 1e-12 * span:
+            znew = z0 + grow
+            grow *= 2.0
+        step2 = step1
+        step1 = abs(znew - z0)
+        z0 = znew
+        F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
+                                              theta, w, s, f, c, L, P, Ef, S1, S2)
+        passes += 1
+        if st != 0:
+            return z0, F, Fx, Et, passes, st, bad
+    return z0, F, Fx, Et, passes, ST_MAXIT, bad
+
+
+@njit(cache=True, nogil=True)
+def solve_force_batch(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo, Po, Efo, S1o,
+                      S2o, out):
+    """:func:`solve_force` then the storing :func:`ring_pass` for each row of ``Z``.
+
+    ``FN`` holds one target per row; ``out[r] = (z0, F, Fx, E_free, passes, status)``.
+    """
+    for r in range(Z.shape[0]):
+        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit)
+        _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, True, W[r], Fo[r], C[r],
+                                     Lo[r], Po[r], Efo[r], S1o[r], S2o[r], paper)
+        out[r, 0] = z0
+        out[r, 1] = F
+        out[r, 2] = Fx
+        out[r, 3] = Et
+        out[r, 4] = passes
+        out[r, 5] = st if st != 0 else st2
+
+
+@njit(cache=True, nogil=True)
+def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau, p, T):
+    """Site arrays and scalar observables of a continuum state, in one pass.
+
+    Fills ``tau`` (``τ0 φ(θ)``, or ``τ0`` where ``theta`` is empty), the site power
+    ``p = pscale P`` [W] (``pscale = k/dt``) and, if ``temps``, ``T = T0 + p/C_i``
+    (``inv_C`` = 1/C [1/(W/K)], one value or one per site) — or ``T = θ T0`` for a thermal
+    state, whose ``residual = max_i |θ_i T0 - T0 - p_i/C_i|/T0`` is recomputed here. Returns
+    ``(n_contact, contact_length [m], rms_slope, contact_slope, dT_mean, dT_flash,
+    residual)``; the contact slope is the RMS slope weighted by each segment's contact
+    measure (NaN without contact).
+    """
+    n = z.shape[0]
+    thermal = theta.shape[0] == n
+    per_site = inv_C.shape[0] == n
+    nc = 0
+    lsum = 0.0
+    g2 = 0.0
+    g2c = 0.0
+    dsum = 0.0
+    dmax = -np.inf
+    res = 0.0
+    for i in range(n):
+        ip = i + 1 if i + 1 < n else 0
+        tau[i] = tau0 * _phi(theta[i], vl) if thermal else tau0
+        dz = z[ip] - z[i]
+        if c[i]:
+            nc += 1
+        lsum += L[i]
+        g2c += L[i] * dz * dz
+        g2 += dz * dz
+        pi = pscale * P[i]
+        p[i] = pi
+        if temps:
+            Ti = T0 + pi * (inv_C[i] if per_site else inv_C[0])
+            if thermal:
+                res = max(res, abs(theta[i] * T0 - Ti))
+                Ti = theta[i] * T0
+            T[i] = Ti
+            dsum += Ti - T0
+            dmax = max(dmax, Ti - T0)
+    rms = math.sqrt(g2 / n) / dx
+    cs = math.sqrt(g2c / lsum) / dx if lsum > 0.0 else np.nan
+    if temps:
+        return nc, lsum * dx, rms, cs, dsum / n, dmax, res / T0 if thermal else np.nan
+    return nc, lsum * dx, rms, cs, np.nan, np.nan, np.nan
