@@ -4,6 +4,7 @@ Written independently of :mod:`mdrflash.kernels` from PHYSICS.md §2-3: plain li
 at a time, scipy's ``brentq`` for every scalar root in the thermal twin. Same conventions:
 ``d_i = z_i + z0``; material moves from site ``i+1`` to ``i``; ``w_i^free = e_i w_{i+1}``;
 contact iff ``d_i > 0`` and ``d_i >= w_i^free``; trapezoidal force term.
+The continuum scheme of §8 has its own twin, :mod:`mdrflash.reference_continuum`.
 """
 
 import math
