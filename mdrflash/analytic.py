@@ -104,21 +104,30 @@ def thermal_group(shear_modulus, rms_height, lambda_star, relaxation_time, T0):
 # full contact (Eqs. 46-52), exact for the trapezoidal force term
 # --------------------------------------------------------------------------------------
 
-def full_contact_threshold(z, vbar_):
+def full_contact_threshold(z, vbar_, scheme="paper"):
     """Smallest indentation ``z0`` [m] with full contact at uniform τ.
 
-    Full contact iff ``d_i >= e d_{i+1}`` for all ``i`` (``e = exp(-1/v̄)``), i.e.
-    ``z0 >= max_i (e z_{i+1} - z_i)/(1 - e)``.
+    ``scheme="paper"`` (§2): full contact iff ``d_i >= e d_{i+1}`` for all ``i``
+    (``e = exp(-1/v̄)``), i.e. ``z0 >= max_i (e z_{i+1} - z_i)/(1 - e)``.
+    ``scheme="continuum"`` (§8): every falling segment keeps a non-negative force density to
+    its end, ``d_i + v̄ (d_i - d_{i+1}) >= 0``, i.e.
+    ``z0 >= max_i (v̄ max(z_{i+1} - z_i, 0) - z_i)`` — stricter than §2's, because
+    ``1/(1 + 1/v̄) >= exp(-1/v̄)``.
     """
     z = np.asarray(z, dtype=float)
+    up = np.roll(z, -1) - z
+    if scheme == "continuum":
+        return float(np.max(vbar_ * np.maximum(up, 0.0) - z))
+    if scheme != "paper":
+        raise ParameterError(f"scheme must be 'paper' or 'continuum', got {scheme!r}")
     e = math.exp(-1.0 / vbar_)
     return float(np.max(e * np.roll(z, -1) - z) / (1.0 - e))
 
 
-def full_contact_min_force(z, stiffness, vbar_):
+def full_contact_min_force(z, stiffness, vbar_, scheme="paper"):
     """Minimum normal force [N] for full contact: ``k n (z0_threshold + mean z)``."""
     z = np.asarray(z, dtype=float)
-    return float(stiffness * z.size * (full_contact_threshold(z, vbar_) + z.mean()))
+    return float(stiffness * z.size * (full_contact_threshold(z, vbar_, scheme) + z.mean()))
 
 
 def full_contact_indentation(normal_force, stiffness, n, mean_height=0.0):

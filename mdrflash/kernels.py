@@ -311,6 +311,30 @@ def state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temp
     return nc, rms, cs, np.nan, np.nan, np.nan
 
 
+@njit(cache=True, nogil=True)
+def state_summary_batch(Z, dx, W, Fo, C, Theta, tau0, vl, k, dt, dissipated, temps,
+                        inv_2lam_dx, T0, Pw, Tau, Tt, out):
+    """:func:`state_summary` for every row (one compiled call); ``Theta``/``Tt`` may have
+    zero columns (isothermal / no temperatures). ``out[r] = (n_contact, rms_slope,
+    contact_slope, dT_mean, dT_flash, residual, released)``, ``released`` = the free sites'
+    total power [W] (E_free of the paper scheme)."""
+    for r in range(Z.shape[0]):
+        nc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, W[r], Fo[r], C[r], Theta[r], tau0,
+                                                   vl, k, dt, dissipated, temps, inv_2lam_dx,
+                                                   T0, Pw[r], Tau[r], Tt[r])
+        rel = 0.0
+        for i in range(Z.shape[1]):
+            if not C[r, i]:
+                rel += Pw[r, i]
+        out[r, 0] = nc
+        out[r, 1] = rms
+        out[r, 2] = cs
+        out[r, 3] = dTm
+        out[r, 4] = dTf
+        out[r, 5] = res
+        out[r, 6] = rel
+
+
 # --------------------------------------------------------------------------------------
 # thermal coupling
 # --------------------------------------------------------------------------------------

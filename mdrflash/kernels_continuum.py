@@ -57,6 +57,29 @@ def _touchdown(wa, da, Dl, x, hi):
     ``G(0) > 0`` and ``G(hi) <= 0`` (``hi = 1``, or the gap's minimum when ``G(1) > 0``).
     Returns ``(σ1, exp(-x σ1))``.
     """
+    if x * hi <= 1.0 and wa > 0.0:
+        # gently curved exponential: start at the first root of the quadratic model
+        # (which lies above G, so its root is right of G's), then Newton on G itself: its
+        # first step lands left of the root (convexity), then it increases monotonically
+        g0 = wa - da
+        gp0 = -x * wa - Dl
+        disc = gp0 * gp0 - 2.0 * g0 * x * x * wa
+        s = 2.0 * g0 / (-gp0 + math.sqrt(disc)) if disc > 0.0 and gp0 < 0.0 else hi
+        if s > hi:
+            s = hi
+        for _ in range(8):
+            ex = math.exp(-x * s)
+            w = wa * ex
+            g = w - da - Dl * s
+            dg = -x * w - Dl
+            if not dg < 0.0:
+                break  # at the gap's minimum: use the iteration below
+            nxt = s - g / dg
+            if not (nxt > 0.0 and nxt <= hi):
+                break
+            if abs(nxt - s) <= 4.0 * EPS * nxt:
+                return nxt, ex * (1.0 - x * (nxt - s))
+            s = nxt
     s = 0.0
     for _ in range(TOUCH_MAXIT):
         ex = math.exp(-x * s)
@@ -126,11 +149,18 @@ def _segment(da, di, Dl, t, x, E, wa, sa, inc):
     if dmax > 0.0 and dmax >= wf:
         if wf - di <= 0.0:
             touch = True
-        elif Dl < 0.0 and -x * wf - Dl > 0.0:
-            # the gap has its minimum inside the segment, at w(σ*) = |Δ| t
+        elif Dl < 0.0 and -x * wf - Dl > 0.0 and -x * wa - Dl < 0.0:
+            # the gap has its minimum inside the segment, at w(σ*) = |Δ| t. Convexity: the
+            # gap lies above both end tangents, so their crossing bounds the minimum from
+            # below; only where that bound is not positive is σ* computed (one log)
+            g0 = wa - da
+            gp0 = -x * wa - Dl
+            g1 = wf - di
+            gp1 = -x * wf - Dl
+            sc = (g1 - gp1 - g0) / (gp0 - gp1)
             ad = -Dl
             arg = x * wa / ad
-            if arg > 1.0:
+            if g0 + gp0 * sc <= 0.0 and arg > 1.0:
                 ss = math.log(arg) / x
                 if ad * t - (da + Dl * ss) < 0.0:
                     touch = True
@@ -197,30 +227,35 @@ def full_contact_threshold(z, t):
 
 
 @njit(cache=True, nogil=True)
-def ring_pass(z, slope, z0, m, t, k, store, w, f, c, L, P, Ef, S1, S2, paper):
-    """One exact steady pass at fixed ``z0`` and uniform ``t = τ/dt``.
+def _segment_called(da, di, Dl, t, x, E, wa, sa, inc):
+    """:func:`_segment` as a called (not inlined) function, for the rare segments with a
+    touchdown or a separation: keeps the hot loops of the passes small."""
+    return _segment(da, di, Dl, t, x, E, wa, sa, inc)
 
-    Returns ``(F, dF/dz0, Fx, E_free, status)`` with ``F = k Σ fk``, ``E_free`` the total
-    free release (scaled, m²; power ``(k/dt) E_free``) and status 0 (or ``ST_MAXIT`` if the
-    last segment does not end in contact, which would mean a broken invariant). With
-    ``store`` the site arrays are filled: vertex deflection ``w`` [m], force ``f`` [N],
-    vertex contact ``c``, contact measure ``L`` [units of dx], scaled power ``P`` of the
-    chosen model (``paper``: ``Δ fk + Ef``, else ``Pd + Ef``), scaled free release ``Ef``
-    and the contact part ``S1, S2`` (in units of dx, -1 where none).
+
+@njit(cache=True, nogil=True)
+def ring_pass(z, slope, z0, m, t, k, w, f, c, L, P, S, paper):
+    """One exact steady pass at fixed ``z0`` and uniform ``t = τ/dt``, storing the state.
+
+    Fills vertex deflection ``w`` [m], force ``f`` [N], vertex contact ``c``, contact
+    measure ``L`` [units of dx], scaled power ``P`` of the chosen model (``paper``:
+    ``Δ fk + Ef``, else ``Pd + Ef``; power [W] ``= (k/dt) P``) and the contact part
+    ``S[i] = (s1, s2)`` (units of dx, NaN where none). Returns ``(F, dF/dz0,
+    Fx, E_free, status)``: ``E_free`` scaled as ``P``; status 0, or ``ST_MAXIT`` if the
+    last segment does not end in contact (a broken invariant). :func:`ring_sums` is the
+    same pass without the arrays.
     """
     n = z.shape[0]
     dm = z[m] + z0
     if dm <= 0.0:
-        if store:
-            for i in range(n):
-                w[i] = 0.0
-                f[i] = 0.0
-                c[i] = False
-                L[i] = 0.0
-                P[i] = 0.0
-                Ef[i] = 0.0
-                S1[i] = -1.0
-                S2[i] = -1.0
+        for i in range(n):
+            w[i] = 0.0
+            f[i] = 0.0
+            c[i] = False
+            L[i] = 0.0
+            P[i] = 0.0
+            S[i, 0] = np.nan
+            S[i, 1] = np.nan
         return 0.0, 0.0, 0.0, 0.0, 0
     x = 1.0 / t
     E = math.exp(-x)
@@ -232,77 +267,159 @@ def ring_pass(z, slope, z0, m, t, k, store, w, f, c, L, P, Ef, S1, S2, paper):
     sa = 1.0
     inc = True
     da = dm
-    i = m
-    status = 0
-    for _ in range(n):
-        i -= 1
-        if i < 0:
-            i = n - 1
-        di = z[i] + z0
-        Dl = di - da
-        if not inc and wa == 0.0 and di <= 0.0 and da <= 0.0:
-            # relaxed material over a segment below the material: nothing happens
-            if store:
-                w[i] = 0.0
-                f[i] = 0.0
-                c[i] = False
-                L[i] = 0.0
-                P[i] = 0.0
-                Ef[i] = 0.0
-                S1[i] = -1.0
-                S2[i] = -1.0
-            da = di
-            continue
-        (fk, _, fk_z, Pd, _, _, ef, _, _, wb, _, wb_z, outc, Li, s1, s2) = _segment(
-            da, di, Dl, t, x, E, wa, sa, inc)
-        F += fk
-        dF += fk_z
-        Fx += fk * slope[i]
-        Etot += ef
-        if wb < TINY:
-            wb = 0.0
-            wb_z = 0.0
-        if store:
+    for part in range(2):
+        i0 = m - 1 if part == 0 else n - 1
+        i1 = -1 if part == 0 else m - 1
+        for i in range(i0, i1, -1):
+            di = z[i] + z0
+            Dl = di - da
+            if inc:
+                if Dl >= 0.0 or di + Dl * t >= 0.0:
+                    # in contact over the whole segment
+                    fk = 0.5 * (da + di) + Dl * t
+                    F += fk
+                    dF += 1.0
+                    Fx += fk * slope[i]
+                    w[i] = di
+                    f[i] = k * fk
+                    c[i] = True
+                    L[i] = 1.0
+                    P[i] = Dl * fk if paper else Dl * Dl * t
+                    S[i, 0] = 0.0
+                    S[i, 1] = 1.0
+                    wa = di
+                    da = di
+                    continue
+            else:
+                wf = wa * E
+                if (di < wf and da < wf) or (di <= 0.0 and da <= 0.0):
+                    # free over the whole segment (the common case): w >= w_b > d on it;
+                    # (squares of deflections below 1e-150 m would be subnormal, ~100x
+                    # slower arithmetic, for a contribution below 1e-300 m²)
+                    ef = 0.5 * (wa * wa - wf * wf) if wa > 1e-150 else 0.0
+                    Etot += ef
+                    sa = sa * E
+                    if wf < TINY:
+                        wf = 0.0
+                        sa = 0.0
+                    w[i] = wf
+                    f[i] = 0.0
+                    c[i] = False
+                    L[i] = 0.0
+                    P[i] = ef
+                    S[i, 0] = np.nan
+                    S[i, 1] = np.nan
+                    wa = wf
+                    da = di
+                    continue
+            (fk, _, fk_z, Pd, _, _, ef, _, _, wb, _, wb_z, outc, Li, s1, s2) = _segment_called(
+                da, di, Dl, t, x, E, wa, sa, inc)
+            F += fk
+            dF += fk_z
+            Fx += fk * slope[i]
+            Etot += ef
+            if wb < TINY:
+                wb = 0.0
+                wb_z = 0.0
             w[i] = wb
             f[i] = k * fk
             c[i] = outc
             L[i] = Li
             P[i] = (Dl * fk if paper else Pd) + ef
-            Ef[i] = ef
-            S1[i] = s1
-            S2[i] = s2
-        wa = wb
-        sa = wb_z
-        inc = outc
-        da = di
-    if not inc:
-        status = ST_MAXIT  # the vertex of largest d must be in contact: broken invariant
-    return k * F, k * dF, k * Fx, Etot, status
+            S[i, 0] = s1 if s1 >= 0.0 else np.nan
+            S[i, 1] = s2 if s2 >= 0.0 else np.nan
+            wa = wb
+            sa = wb_z
+            inc = outc
+            da = di
+    return k * F, k * dF, k * Fx, Etot, 0 if inc else ST_MAXIT
 
 
 @njit(cache=True, nogil=True)
-def solve_force(z, slope, m, t, k, FN, rtol, maxit):
+def _segment_sums(da, di, Dl, t, x, E, wa, sa, inc):
+    """``(fk, dfk/dz0, w_b, dw_b/dz0, out_contact)`` of :func:`_segment` (called)."""
+    r = _segment(da, di, Dl, t, x, E, wa, sa, inc)
+    return r[0], r[2], r[9], r[11], r[12]
+
+
+@njit(cache=True, nogil=True)
+def ring_sums(z, slope, z0, m, t, k):
+    """Totals ``(F, dF/dz0, Fx, status)`` of :func:`ring_pass`, storing nothing: the hot
+    loop of force control."""
+    n = z.shape[0]
+    dm = z[m] + z0
+    if dm <= 0.0:
+        return 0.0, 0.0, 0.0, 0
+    x = 1.0 / t
+    E = math.exp(-x)
+    F = 0.0
+    dF = 0.0
+    Fx = 0.0
+    wa = dm
+    sa = 1.0
+    inc = True
+    da = dm
+    for part in range(2):
+        i0 = m - 1 if part == 0 else n - 1
+        i1 = -1 if part == 0 else m - 1
+        for i in range(i0, i1, -1):
+            di = z[i] + z0
+            if inc:
+                Dl = di - da
+                if Dl >= 0.0 or di + Dl * t >= 0.0:
+                    fk = 0.5 * (da + di) + Dl * t
+                    F += fk
+                    dF += 1.0
+                    Fx += fk * slope[i]
+                    wa = di
+                    da = di
+                    continue
+            else:
+                wf = wa * E
+                if (di < wf and da < wf) or (di <= 0.0 and da <= 0.0):
+                    sa = sa * E
+                    if wf < TINY:
+                        wf = 0.0
+                        sa = 0.0
+                    wa = wf
+                    da = di
+                    continue
+            fk, fk_z, wb, wb_z, outc = _segment_sums(da, di, di - da, t, x, E, wa, sa, inc)
+            F += fk
+            dF += fk_z
+            Fx += fk * slope[i]
+            if wb < TINY:
+                wb = 0.0
+                wb_z = 0.0
+            wa = wb
+            sa = wb_z
+            inc = outc
+            da = di
+    return k * F, k * dF, k * Fx, 0 if inc else ST_MAXIT
+
+
+@njit(cache=True, nogil=True)
+def solve_force(z, slope, m, t, k, FN, rtol, maxit, z_guess):
     """Force control at uniform ``t``: find ``z0`` with ``Σ f = FN``.
 
     ``Σ f(z0)`` is continuous and non-decreasing (strictly increasing once anything
-    touches), piecewise smooth; safeguarded Newton with its exact slope, bracketed between
-    no contact (``z0 = -max z``) and the full-contact threshold, beyond which
-    ``Σ f = k n (z0 + mean z)`` exactly. Returns ``(z0, F, Fx, passes, status)``.
+    touches), piecewise smooth. Bracket: no contact (``z0 = -max z``) and the full-contact
+    threshold, at and beyond which ``Σ f = k n (z0 + mean z)`` exactly (so a target above it
+    is solved in closed form). Inside, safeguarded Newton with the exact slope, started at
+    ``z_guess`` when it lies in the bracket (e.g. the solution of a neighbouring realisation;
+    NaN: none), else at the threshold. Returns ``(z0, F, Fx, passes, status)``.
     """
     n = z.shape[0]
-    e0 = np.empty(0)
-    b0 = np.empty(0, dtype=np.bool_)
     lo = -z[m]
     Flo = 0.0
     hi = full_contact_threshold(z, t)
-    F, dF, Fx, _, st = ring_pass(z, slope, hi, m, t, k, False, e0, e0, b0, e0, e0, e0, e0,
-                                 e0, False)
-    passes = 1
+    zbar = np.mean(z)
     tol = rtol * FN
-    if F <= FN:
-        z0 = max(hi, FN / (k * n) - np.mean(z))
-        F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0, e0,
-                                     e0, e0, False)
+    Fhi = k * n * (hi + zbar)
+    passes = 0
+    if Fhi <= FN:
+        z0 = max(hi, FN / (k * n) - zbar)
+        F, dF, Fx, st = ring_sums(z, slope, z0, m, t, k)
         passes += 1
         if abs(F - FN) <= tol:
             return z0, F, Fx, passes, st
@@ -310,12 +427,26 @@ def solve_force(z, slope, m, t, k, FN, rtol, maxit):
             lo = z0
             Flo = F
             z0 = z0 + 2.0 * (z0 + z[m]) + 1e-300
-            F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0,
-                                         e0, e0, e0, False)
+            F, dF, Fx, st = ring_sums(z, slope, z0, m, t, k)
             passes += 1
         hi = z0
-    Fhi = F
-    z0 = hi
+        Fhi = F
+    if z_guess > lo and z_guess < hi:
+        z0 = z_guess
+        F, dF, Fx, st = ring_sums(z, slope, z0, m, t, k)
+        passes += 1
+        if abs(F - FN) <= tol:
+            return z0, F, Fx, passes, st
+        if F < FN:
+            lo = z0
+            Flo = F
+        else:
+            hi = z0
+            Fhi = F
+    else:
+        z0 = hi
+        F = Fhi
+        dF = k * n  # the slope in full contact
     step1 = np.inf
     step2 = np.inf
     while passes < maxit:
@@ -323,8 +454,7 @@ def solve_force(z, slope, m, t, k, FN, rtol, maxit):
         step2 = step1
         step1 = abs(znew - z0)
         z0 = znew
-        F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0, e0,
-                                     e0, e0, False)
+        F, dF, Fx, st = ring_sums(z, slope, z0, m, t, k)
         passes += 1
         if st != 0:
             return z0, F, Fx, passes, st
@@ -340,8 +470,7 @@ def solve_force(z, slope, m, t, k, FN, rtol, maxit):
             # Σ f is continuous: the bracket closed at rounding level; the nearer end is the
             # root to the precision of z0 (reported with its residual)
             z0 = lo if FN - Flo < Fhi - FN else hi
-            F, dF, Fx, _, st = ring_pass(z, slope, z0, m, t, k, False, e0, e0, b0, e0, e0,
-                                         e0, e0, e0, False)
+            F, dF, Fx, st = ring_sums(z, slope, z0, m, t, k)
             passes += 1
             return z0, F, Fx, passes, ST_OK if abs(F - FN) <= tol else ST_MAXIT
     return z0, F, Fx, passes, ST_MAXIT
@@ -426,8 +555,49 @@ def _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0):
 
 
 @njit(cache=True, nogil=True)
-def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, Ef, S1,
-                 S2):
+def _thermal_segment(da, di, Dl, wa, sa, inc, t0, x0, vl, K, paper, th0):
+    """Self-consistent state of one segment given its upstream state (called, not inlined:
+    the general path of :func:`thermal_pass`).
+
+    Tries the closed-form branch of the entering state (contact throughout, or free
+    throughout), keeps it when the segment keeps that state at the root, and otherwise
+    solves the mixed segment (:func:`_mixed_root`). Returns ``(θ, ok, fk, dfk/dz0, w_b,
+    dw_b/dz0, out_contact, L, P, Ef, s1, s2)`` with total derivatives along ``z0``
+    (``dθ/dz0 = K P_z/(1 - K P_t t_θ)``, ``t_θ = t0 φ'(θ)``).
+    """
+    dmax = max(da, di)
+    th = -1.0
+    if inc:
+        a = 1.0 + (K * Dl * 0.5 * (da + di) if paper else 0.0)
+        b = K * Dl * Dl * t0
+        thb, ph, ok = _root_contact(a, b, vl, th0)
+        if ok and (Dl >= 0.0 or di + Dl * t0 * ph >= 0.0):
+            th = thb
+    else:
+        thb, ph, e, ok = _root_free(K * wa * wa * 0.5, x0, vl, th0)
+        if ok:
+            if dmax < e * wa or dmax <= 0.0:
+                th = thb
+            else:
+                t = t0 * ph
+                if _segment(da, di, Dl, t, 1.0 / t, e, wa, sa, inc)[14] < 0.0:
+                    th = thb  # no touchdown at this temperature
+    if th < 0.0:
+        th, ph, ok = _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0 if ok else 1.0)
+    t = t0 * ph
+    x = 1.0 / t
+    (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
+     s2) = _segment(da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
+    Pi, P_t, P_z = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z)
+    t_th = t0 * _dphi(th, ph, vl)
+    den = 1.0 - K * P_t * t_th
+    dth = K * P_z / den if den > 1e-12 else 0.0
+    return (th, ok, fk, fk_z + fk_t * t_th * dth, wb, wb_z + wb_t * t_th * dth, outc, Li, Pi,
+            ef, s1, s2)
+
+
+@njit(cache=True, nogil=True)
+def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, S):
     """One exact steady pass at fixed ``z0`` with every segment at its own temperature.
 
     ``K0 = k/(dt C T0)`` (uniform conductance) or, if ``Kc`` is not empty, ``K_i = Kc[i]``.
@@ -435,6 +605,10 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
     the total derivative ``dw/dz0`` (thermal feedback included); the other arrays as in
     :func:`ring_pass` (always stored). Returns ``(F, dF/dz0, Fx, E_free, status,
     bad_site)``; status ``ST_NO_TEMPERATURE`` where a site has no admissible root.
+
+    Weakly heated free segments (most of them) take the paper kernel's series for the free
+    root (:func:`mdrflash.kernels._free_series`) when the whole segment stays free at it;
+    every other segment goes through :func:`_thermal_segment`.
     """
     n = z.shape[0]
     per_site = Kc.shape[0] == n
@@ -447,9 +621,8 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
             c[i] = False
             L[i] = 0.0
             P[i] = 0.0
-            Ef[i] = 0.0
-            S1[i] = -1.0
-            S2[i] = -1.0
+            S[i, 0] = np.nan
+            S[i, 1] = np.nan
             theta[i] = 1.0
         return 0.0, 0.0, 0.0, 0.0, 0, -1
     x0 = 1.0 / t0
@@ -476,111 +649,74 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
     sa = 1.0
     inc = True
     da = dm
-    i = m
-    for _ in range(n):
-        i -= 1
-        if i < 0:
-            i = n - 1
-        di = z[i] + z0
-        Dl = di - da
-        Ki = Kc[i] if per_site else K0
-        dmax = max(da, di)
-        done = False
-        if not inc and Ki == K0:
-            u2 = wa * wa
-            if u2 < 1e-290:
-                u2 = 0.0
-            if u2 <= u2_cold and dmax <= 0.0:
-                # heating changes e by less than 1e-17: e = e0 to rounding
-                wb = e0 * wa
-                sb = sa * (e0 + 2.0 * u2 * be1)
-                th = 1.0 + u2 * (ba1 + u2 * ba2)
-                done = True
-            elif u2 <= u2_fast:
-                e = e0 + u2 * (be1 + u2 * be2)
-                wb = e * wa
-                if dmax < wb or dmax <= 0.0:
-                    sb = sa * (e + 2.0 * u2 * (be1 + 2.0 * u2 * be2))
-                    th = 1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3))
+    for part in range(2):
+        i0 = m - 1 if part == 0 else n - 1
+        i1 = -1 if part == 0 else m - 1
+        for i in range(i0, i1, -1):
+            di = z[i] + z0
+            Ki = Kc[i] if per_site else K0
+            if not inc and Ki == K0:
+                u2 = wa * wa
+                if u2 < 1e-290:
+                    u2 = 0.0  # below 1e-145 m: keep u² out of subnormal (slow) arithmetic
+                done = False
+                if u2 <= u2_cold and di <= 0.0 and da <= 0.0:
+                    # heating changes e by less than 1e-17: e = e0 to rounding
+                    wb = e0 * wa
+                    sb = sa * (e0 + 2.0 * u2 * be1)
+                    th = 1.0 + u2 * (ba1 + u2 * ba2)
                     done = True
-            if done:
-                ef = 0.5 * (wa * wa - wb * wb)
-                if wb < TINY:
-                    wb = 0.0
-                    sb = 0.0
-                w[i] = wb
-                s[i] = sb
-                f[i] = 0.0
-                c[i] = False
-                L[i] = 0.0
-                P[i] = ef
-                Ef[i] = ef
-                S1[i] = -1.0
-                S2[i] = -1.0
-                theta[i] = th
-                Etot += ef
-                wa = wb
-                sa = sb
-                da = di
-                continue
-        # one of the two closed-form branches, kept when the segment keeps its state there
-        th = -1.0
-        ok = True
-        if inc:
-            a = 1.0 + (Ki * Dl * 0.5 * (da + di) if paper else 0.0)
-            b = Ki * Dl * Dl * t0
-            thb, ph, ok = _root_contact(a, b, vl, theta[i])
-            if ok and (Dl >= 0.0 or di + Dl * t0 * ph >= 0.0):
-                th = thb
-        else:
-            thb, ph, e, ok = _root_free(Ki * wa * wa * 0.5, x0, vl, theta[i])
-            if ok:
-                wf = e * wa
-                if dmax < wf or dmax <= 0.0:
-                    th = thb
-                else:
-                    t = t0 * ph
-                    r = _segment(da, di, Dl, t, 1.0 / t, e, wa, sa, inc)
-                    if r[14] < 0.0:  # no touchdown at this temperature
-                        th = thb
-        if th < 0.0:
-            th, ph, ok = _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, Ki, paper,
-                                     theta[i] if ok else 1.0)
+                elif u2 <= u2_fast:
+                    e = e0 + u2 * (be1 + u2 * be2)
+                    wb = e * wa
+                    if (di < wb and da < wb) or (di <= 0.0 and da <= 0.0):
+                        sb = sa * (e + 2.0 * u2 * (be1 + 2.0 * u2 * be2))
+                        th = 1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3))
+                        done = True
+                if done:
+                    ef = 0.5 * (u2 - wb * wb) if u2 > 0.0 else 0.0
+                    if wb < TINY:
+                        wb = 0.0
+                        sb = 0.0
+                    w[i] = wb
+                    s[i] = sb
+                    f[i] = 0.0
+                    c[i] = False
+                    L[i] = 0.0
+                    P[i] = ef
+                    S[i, 0] = np.nan
+                    S[i, 1] = np.nan
+                    theta[i] = th
+                    Etot += ef
+                    wa = wb
+                    sa = sb
+                    da = di
+                    continue
+            (th, ok, fk, dfk, wb, sb, outc, Li, Pi, ef, s1, s2) = _thermal_segment(
+                da, di, di - da, wa, sa, inc, t0, x0, vl, Ki, paper, theta[i])
             if not ok and status == 0:
                 status = ST_NO_TEMPERATURE
                 bad = i
-        t = t0 * ph
-        x = 1.0 / t
-        (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
-         s2) = _segment(da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
-        Pi, P_t, P_z = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z)
-        # total derivatives along z0: dθ/dz0 = K P_z/(1 - K P_t t_θ), t_θ = t0 φ'(θ)
-        t_th = t0 * _dphi(th, ph, vl)
-        den = 1.0 - Ki * P_t * t_th
-        dth = Ki * P_z / den if den > 1e-12 else 0.0
-        dfk = fk_z + fk_t * t_th * dth
-        sb = wb_z + wb_t * t_th * dth
-        if wb < TINY:
-            wb = 0.0
-            sb = 0.0
-        F += fk
-        dF += dfk
-        Fx += fk * slope[i]
-        Etot += ef
-        w[i] = wb
-        s[i] = sb
-        f[i] = k * fk
-        c[i] = outc
-        L[i] = Li
-        P[i] = Pi
-        Ef[i] = ef
-        S1[i] = s1
-        S2[i] = s2
-        theta[i] = th
-        wa = wb
-        sa = sb
-        inc = outc
-        da = di
+            if wb < TINY:
+                wb = 0.0
+                sb = 0.0
+            F += fk
+            dF += dfk
+            Fx += fk * slope[i]
+            Etot += ef
+            w[i] = wb
+            s[i] = sb
+            f[i] = k * fk
+            c[i] = outc
+            L[i] = Li
+            P[i] = Pi
+            S[i, 0] = s1 if s1 >= 0.0 else np.nan
+            S[i, 1] = s2 if s2 >= 0.0 else np.nan
+            theta[i] = th
+            wa = wb
+            sa = sb
+            inc = outc
+            da = di
     if not inc and status == 0:
         status = ST_MAXIT  # the vertex of largest d must be in contact: broken invariant
         bad = m
@@ -589,24 +725,30 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
 
 @njit(cache=True, nogil=True)
 def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rtol, maxit,
-                        theta, w, s, f, c, L, P, Ef, S1, S2):
+                        theta, w, s, f, c, L, P, S):
     """Force control of the self-consistent thermal state (continuum scheme).
 
     ``Σ f(z0)`` is continuous (every segment's state is), so a safeguarded Newton iteration
     with the exact total slope of :func:`thermal_pass`, bracketed, reaches every target.
     Starts at ``z0_start`` (the isothermal solution) with ``theta`` as the warm start. Where
     thermal softening makes ``Σ f`` fall with ``z0`` and Newton's step vanishes before an
-    upper bracket exists, the search expands upwards by growing steps. Returns
+    upper bracket exists, the search expands upwards by growing steps. A trial indentation
+    at which some site has no admissible temperature (strong heating, e.g. after a long
+    Newton step) bounds the search from above, and the warm start is restored from the last
+    complete pass; only when the bracket closes on such a point is the solve a failure
+    (status ``ST_NO_TEMPERATURE``, the arrays then hold the failed pass). Returns
     ``(z0, F, Fx, E_free, passes, status, bad_site)``; the arrays hold the returned state.
     """
+    n = z.shape[0]
     lo = -z[m]
     Flo = 0.0
     z0 = z0_start
+    good = np.empty(n)
+    for i in range(n):
+        good[i] = theta[i]
     F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
-                                          w, s, f, c, L, P, Ef, S1, S2)
+                                          w, s, f, c, L, P, S)
     passes = 1
-    if st != 0:
-        return z0, F, Fx, Et, passes, st, bad
     tol = rtol * FN
     hi = np.inf
     Fhi = np.inf
@@ -615,54 +757,89 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
     step1 = np.inf
     step2 = np.inf
     while passes < maxit:
-        if abs(F - FN) <= tol:
-            return z0, F, Fx, Et, passes, ST_OK, bad
-        if F < FN:
-            lo = z0
-            Flo = F
+        if st == 0:
+            for i in range(n):
+                good[i] = theta[i]
+            if abs(F - FN) <= tol:
+                return z0, F, Fx, Et, passes, ST_OK, bad
+            if F < FN:
+                lo = z0
+                Flo = F
+            else:
+                hi = z0
+                Fhi = F
         else:
+            # no admissible temperature at this indentation: an upper bound of the search
+            if z0 <= lo:
+                return z0, F, Fx, Et, passes, st, bad
             hi = z0
-            Fhi = F
+            Fhi = np.inf
+            for i in range(n):
+                theta[i] = good[i]
         if hi < np.inf and hi - lo <= 4.0 * EPS * max(abs(lo), abs(hi)):
             z0 = lo if FN - Flo < Fhi - FN else hi
             F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
-                                                  theta, w, s, f, c, L, P, Ef, S1, S2)
+                                                  theta, w, s, f, c, L, P, S)
             passes += 1
             if st != 0:
                 return z0, F, Fx, Et, passes, st, bad
             return z0, F, Fx, Et, passes, ST_OK if abs(F - FN) <= tol else ST_MAXIT, bad
-        znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
-        if hi == np.inf and znew - z0 <= 1e-12 * span:
-            znew = z0 + grow
-            grow *= 2.0
+        if st == 0:
+            znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+            if hi == np.inf and znew - z0 <= 1e-12 * span:
+                znew = z0 + grow
+                grow *= 2.0
+        else:
+            znew = 0.5 * (lo + hi)
         step2 = step1
         step1 = abs(znew - z0)
         z0 = znew
         F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
-                                              theta, w, s, f, c, L, P, Ef, S1, S2)
+                                              theta, w, s, f, c, L, P, S)
         passes += 1
-        if st != 0:
-            return z0, F, Fx, Et, passes, st, bad
-    return z0, F, Fx, Et, passes, ST_MAXIT, bad
+    return z0, F, Fx, Et, passes, ST_MAXIT if st == 0 else st, bad
 
 
 @njit(cache=True, nogil=True)
-def solve_force_batch(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo, Po, Efo, S1o,
-                      S2o, out):
+def solve_force_batch(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo, Po, So, out):
     """:func:`solve_force` then the storing :func:`ring_pass` for each row of ``Z``.
 
-    ``FN`` holds one target per row; ``out[r] = (z0, F, Fx, E_free, passes, status)``.
+    ``FN`` holds one target per row; each row's search starts at the previous row's
+    solution (rows of a sweep are realisations of one point, whose indentations are close).
+    ``out[r] = (z0, F, Fx, E_free, passes, status)``.
     """
+    guess = np.nan
     for r in range(Z.shape[0]):
-        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit)
-        _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, True, W[r], Fo[r], C[r],
-                                     Lo[r], Po[r], Efo[r], S1o[r], S2o[r], paper)
+        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit,
+                                            guess)
+        guess = z0 if st == 0 else np.nan
+        _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, W[r], Fo[r], C[r],
+                                     Lo[r], Po[r], So[r], paper)
         out[r, 0] = z0
         out[r, 1] = F
         out[r, 2] = Fx
         out[r, 3] = Et
         out[r, 4] = passes
         out[r, 5] = st if st != 0 else st2
+
+
+@njit(cache=True, nogil=True)
+def state_summary_batch(Z, dx, C, Lo, Po, Theta, tau0, vl, pscale, inv_C, T0, temps, Tau, Pw,
+                        Tt, out):
+    """:func:`state_summary` for every row; ``Theta``/``Tt`` may have zero columns.
+    ``out[r] = (n_contact, contact_length, rms_slope, contact_slope, dT_mean, dT_flash,
+    residual)``."""
+    for r in range(Z.shape[0]):
+        nc, lc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, C[r], Lo[r], Po[r], Theta[r],
+                                                       tau0, vl, pscale, inv_C, T0, temps,
+                                                       Tau[r], Pw[r], Tt[r])
+        out[r, 0] = nc
+        out[r, 1] = lc
+        out[r, 2] = rms
+        out[r, 3] = cs
+        out[r, 4] = dTm
+        out[r, 5] = dTf
+        out[r, 6] = res
 
 
 @njit(cache=True, nogil=True)

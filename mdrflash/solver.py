@@ -334,40 +334,60 @@ def _solve_rows(rows, h, FN, z0_given, ctx):
             kernels.ring_state(rows[r], z0_given, ms[r], e, tdt, ctx.k, ctx.trap, W[r], Fo[r],
                                C[r])
             out[r] = (z0_given, F, Fx, ncl, 1, kernels.ST_OK)
+    Theta = np.empty((nr, n if ctx.thermal else 0))
+    bad = np.full(nr, -1)
+    if ctx.thermal:
+        for r in range(nr):
+            out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r],
+                                          None if FN is None else FN[r], ctx, W[r], S[r],
+                                          Fo[r], C[r], Theta[r])
+    mat = ctx.material
+    lam = mat.lambda_star
+    temps = lam is not None
+    Pw = np.empty((nr, n))
+    Tau = np.empty((nr, n))
+    Tt = np.empty((nr, n if temps else 0))
+    summ = np.empty((nr, 7))
+    kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0,
+                                mat.viscosity_law_tuple(), ctx.k, ctx.dt,
+                                ctx.power == "dissipated", temps,
+                                1.0 / (2.0 * lam * ctx.dx) if temps else 0.0, mat.T0, Pw, Tau,
+                                Tt, summ)
     results = []
     for r in range(nr):
         z0, F, Fx, ncl, passes, st = out[r]
-        theta = None
-        bad = -1
-        if ctx.thermal:
-            theta, z0, F, Fx, ncl, extra, st, bad = _thermal_row(
-                rows[r], slopes[r], ms[r], z0, None if FN is None else FN[r], ctx, W[r], S[r],
-                Fo[r], C[r])
-            passes += extra
-        results.append(_build(rows[r], h[r], z0, F, Fx, int(ncl), int(passes), int(st), bad,
-                              None if FN is None else FN[r], W[r], Fo[r], C[r] > 0.5, theta, ctx))
+        nc, rms, cs, dT_mean, dT_flash, residual, released = summ[r]
+        results.append(_result(rows[r], h[r], z0, F, Fx, int(ncl), int(passes), int(st),
+                               int(bad[r]), None if FN is None else FN[r], ctx, W[r], Fo[r],
+                               C[r], Pw[r], Tau[r], Tt[r] if temps else None,
+                               Theta[r] if ctx.thermal else None, int(nc), nc * ctx.dx, rms,
+                               cs, dT_mean, dT_flash, residual, released, None, None))
     return results
 
 
-def _thermal_row(z, slope, m, z0_iso, FN, ctx, w, s, f, c):
+def _thermal_row(z, slope, m, out_iso, FN, ctx, w, s, f, c, theta):
+    """Self-consistent thermal state of one row from its isothermal state (``w, f, c`` on
+    entry); fills ``theta``. Returns ``((z0, F, Fx, n_clipped, passes, status), bad_site)``
+    with the passes of the isothermal solve included."""
     mat = ctx.material
     cth = 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0)
     cth_k_dt = cth * ctx.k / ctx.dt
     x0 = 1.0 / ctx.vbar
     paper = ctx.power == "paper"
-    # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
     vl = mat.viscosity_law_tuple()
-    theta = kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated",
-                               cth, _warm_start_max(mat), np.empty(z.shape[0]))
+    z0_iso, passes_iso = out_iso[0], out_iso[4]
+    # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
+    kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated", cth,
+                       _warm_start_max(mat), theta)
     if FN is None:
         F, _, Fx, ncl, st, bad, _, _ = kernels.thermal_pass(
             z, slope, z0_iso, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, paper, theta,
             w, s, f, c)
-        return theta, z0_iso, F, Fx, ncl, 1, st, bad
+        return (z0_iso, F, Fx, ncl, passes_iso + 1, st), bad
     z0, F, Fx, ncl, passes, st, bad = kernels.solve_force_thermal(
         z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, paper, FN, z0_iso,
         ctx.rtol, MAX_PASSES, theta, w, s, f, c)
-    return theta, z0, F, Fx, ncl, passes, st, bad
+    return (z0, F, Fx, ncl, passes_iso + passes, st), bad
 
 
 def _warm_start_max(mat):
@@ -403,28 +423,6 @@ def site_power(w, f, contact, tau, k, dt, model):
     else:
         pc = k * tau * rate * rate
     return np.where(contact, pc, free)
-
-
-def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx):
-    """Result of a paper-scheme row (arrays of the pass are copied)."""
-    mat = ctx.material
-    n = z.shape[0]
-    w = w.copy()
-    f = f.copy()
-    contact = contact.copy()
-    lam = mat.lambda_star
-    p = np.empty(n)
-    tau = np.empty(n)
-    T = np.empty(n) if lam is not None else None
-    nc, rms, cs, dT_mean, dT_flash, residual = kernels.state_summary(
-        z, ctx.dx, w, f, contact, theta if theta is not None else np.empty(0), ctx.tau0,
-        mat.viscosity_law_tuple(), ctx.k, ctx.dt, ctx.power == "dissipated", T is not None,
-        1.0 / (2.0 * lam * ctx.dx) if T is not None else 0.0, mat.T0, p, tau,
-        T if T is not None else np.empty(0))
-    released = float(p[~contact].sum())
-    return _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T,
-                   theta, int(nc), nc * ctx.dx, rms, cs, dT_mean, dT_flash, residual, released,
-                   None, None)
 
 
 def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T, theta,
@@ -483,67 +481,68 @@ def _solve_rows_continuum(rows, h, FN, z0_given, ctx):
     C = np.empty((nr, n), dtype=np.bool_)
     Lo = np.empty((nr, n))
     Po = np.empty((nr, n))
-    Efo = np.empty((nr, n))
-    S1 = np.empty((nr, n))
-    S2 = np.empty((nr, n))
+    So = np.empty((nr, n, 2))
     out = np.empty((nr, 6))
     if FN is not None:
         KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES, W,
-                             Fo, C, Lo, Po, Efo, S1, S2, out)
+                             Fo, C, Lo, Po, So, out)
     else:
         for r in range(nr):
             F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
-                                            True, W[r], Fo[r], C[r], Lo[r], Po[r], Efo[r],
-                                            S1[r], S2[r], paper)
+                                            W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
             out[r] = (z0_given, F, Fx, Et, 1, st)
-    results = []
     mat = ctx.material
     pscale = ctx.k / ctx.dt
     temps = mat.lambda_star is not None
     inv_C = np.array([1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0])
+    Theta = np.empty((nr, n if ctx.thermal else 0))
+    bad = np.full(nr, -1)
+    if ctx.thermal:
+        for r in range(nr):
+            out[r], bad[r] = _thermal_row_continuum(
+                rows[r], slopes[r], ms[r], out[r], None if FN is None else FN[r], ctx, W[r],
+                Fo[r], C[r], Lo[r], Po[r], So[r], inv_C, Theta[r])
+    Tau = np.empty((nr, n))
+    Pw = np.empty((nr, n))
+    Tt = np.empty((nr, n if temps else 0))
+    summ = np.empty((nr, 7))
+    KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0,
+                           mat.viscosity_law_tuple(), pscale, inv_C, mat.T0, temps, Tau, Pw,
+                           Tt, summ)
+    So *= ctx.dx
+    Lo *= ctx.dx
+    results = []
     for r in range(nr):
         z0, F, Fx, Et, passes, st = out[r]
-        theta = None
-        bad = -1
-        if ctx.thermal:
-            theta, z0, F, Fx, Et, extra, st, bad = _thermal_row_continuum(
-                rows[r], slopes[r], ms[r], z0, None if FN is None else FN[r], ctx, W[r],
-                Fo[r], C[r], Lo[r], Po[r], Efo[r], S1[r], S2[r], inv_C)
-            passes += extra
-        z = rows[r]
-        tau = np.empty(n)
-        p = np.empty(n)
-        T = np.empty(n) if temps else None
-        nc, lc, rms, cs, dT_mean, dT_flash, residual = KC.state_summary(
-            z, ctx.dx, C[r], Lo[r], Po[r], theta if theta is not None else np.empty(0),
-            ctx.tau0, mat.viscosity_law_tuple(), pscale, inv_C, mat.T0, temps, tau, p,
-            T if T is not None else np.empty(0))
-        part = np.stack([S1[r], S2[r]], axis=1) * ctx.dx
-        part[S1[r] < 0.0] = np.nan
-        results.append(_result(z, h[r], z0, F, Fx, 0, int(passes), int(st), bad,
-                               None if FN is None else FN[r], ctx, W[r], Fo[r], C[r], p, tau,
-                               T, theta, int(nc), lc, rms, cs, dT_mean, dT_flash, residual,
-                               pscale * Et, part, Lo[r] * ctx.dx))
+        nc, lc, rms, cs, dT_mean, dT_flash, residual = summ[r]
+        results.append(_result(rows[r], h[r], z0, F, Fx, 0, int(passes), int(st), int(bad[r]),
+                               None if FN is None else FN[r], ctx, W[r], Fo[r], C[r], Pw[r],
+                               Tau[r], Tt[r] if temps else None,
+                               Theta[r] if ctx.thermal else None, int(nc), lc, rms, cs,
+                               dT_mean, dT_flash, residual, pscale * Et, So[r], Lo[r]))
     return results
 
 
-def _thermal_row_continuum(z, slope, m, z0_iso, FN, ctx, w, f, c, L, P, Ef, S1, S2, inv_C):
+def _thermal_row_continuum(z, slope, m, out_iso, FN, ctx, w, f, c, L, P, S, inv_C,
+                           theta):
+    """Thermal state of one continuum row from its isothermal state (``P`` holds its scaled
+    powers on entry); fills ``theta``. Returns ``((z0, F, Fx, E_free, passes, status),
+    bad_site)``."""
     KC = kernels_continuum
     mat = ctx.material
     n = z.shape[0]
     K0 = ctx.k / ctx.dt * inv_C[0] / mat.T0  # K = k/(dt C T0)
     vl = mat.viscosity_law_tuple()
     paper = ctx.power == "paper"
-    # warm start: the temperatures of the isothermal state (P holds its scaled powers)
-    theta = np.clip(1.0 + K0 * P, 2.0 * vl[3], _warm_start_max(mat))
+    z0_iso, passes_iso = out_iso[0], out_iso[4]
+    np.clip(1.0 + K0 * P, 2.0 * vl[3], _warm_start_max(mat), out=theta)
     s = np.empty(n)
     Kc = np.empty(0)
     if FN is None:
         F, _, Fx, Et, st, bad = KC.thermal_pass(z, slope, z0_iso, m, ctx.k, ctx.vbar, vl, K0,
-                                                Kc, paper, theta, w, s, f, c, L, P, Ef, S1,
-                                                S2)
-        return theta, z0_iso, F, Fx, Et, 1, st, bad
+                                                Kc, paper, theta, w, s, f, c, L, P, S)
+        return (z0_iso, F, Fx, Et, passes_iso + 1, st), bad
     z0, F, Fx, Et, passes, st, bad = KC.solve_force_thermal(
         z, slope, m, ctx.k, ctx.vbar, vl, K0, Kc, paper, FN, z0_iso, ctx.rtol, MAX_PASSES,
-        theta, w, s, f, c, L, P, Ef, S1, S2)
-    return theta, z0, F, Fx, Et, passes, st, bad
+        theta, w, s, f, c, L, P, S)
+    return (z0, F, Fx, Et, passes_iso + passes, st), bad
