@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from mdrflash import Material, kernels, reference
-from mdrflash._provenance import provenance
+from mdrflash.provenance import provenance
 from mdrflash.surface import self_affine_profiles
 
 TARGET_RATIO = 300.0

@@ -1,6 +1,6 @@
 """Benchmark of the sweep engine on the paper-scale set (issue 5).
 
-The full set (:func:`mdrflash.sweep.paper_sweeps`): thermal (λ* = 1e-6 W/(m K)), n = 5000,
+The full set (:func:`mdrflash.paper.paper_sweeps`): thermal (λ* = 1e-6 W/(m K)), n = 5000,
 200 realisations per point; H = 0.7 map of 16 v̄ × 16 F̄, and 16 v̄ at F̄ = 0.5 and 16 F̄
 at v̄ = 0.1 for 9 H in [-1, 3]: 544 points, 108 800 solves. Target: <= 5 min on 2 cores,
 >= 1.8x from 1 to 2 workers.
@@ -39,7 +39,6 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
 
 TARGET_S = 300.0
 TARGET_SPEEDUP = 1.8
@@ -61,7 +60,8 @@ def subset(configs, n_points, realisations):
 def _warm(seconds):
     """Pool warm-up task: load the solver (numba cache) and hold the worker a moment so that
     every worker of the pool gets one."""
-    from mdrflash.sweep import paper_sweeps, solve_chunk
+    from mdrflash.paper import paper_sweeps
+    from mdrflash.sweep import solve_chunk
     cfg = paper_sweeps(realisations=1, n=64)[0]
     _, params = next(cfg.points())
     solve_chunk(params, 0, 1)
@@ -72,11 +72,13 @@ def _warm(seconds):
 def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(1, 2),
         repeat=2):
     """Run the benchmark and return its numbers as a dict (see the module docstring)."""
-    from mdrflash._provenance import provenance
-    from mdrflash.sweep import paper_sweeps, run_sweeps
-    paper = paper_sweeps(realisations=200, n=5000)
+    from mdrflash import paper as P
+    from mdrflash.provenance import provenance
+    from mdrflash.sweep import run_sweeps, status_counts
+    paper = P.paper_sweeps()
     n_total = sum(c.n_points for c in paper)
-    res = {"n": 5000, "points_full_set": n_total, "solves_full_set": n_total * 200,
+    R = P.REALISATIONS
+    res = {"n": P.N, "points_full_set": n_total, "solves_full_set": n_total * R,
            "cpu_count": os.cpu_count(), "load_avg_before": os.getloadavg()}
     # warm the numba cache in this process (a first run after a kernel edit compiles)
     run_sweeps([dataclasses.replace(paper[0], realisations=2, hurst=(0.7,), vbar=(1.0,),
@@ -97,13 +99,13 @@ def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(
             "ms_per_solve": 1e3 * tm["compute_s"] / n_solves,
             "cpu_ms_per_solve": 1e3 * tm["compute_cpu_s"] / n_solves,
             "nonconverged_fraction": int(ds.attrs["n_nonconverged"]) / n_solves}
-        serial_full += tm["compute_s"] * 200 / r_map
-        serial_full_cpu += tm["compute_cpu_s"] * 200 / r_map
+        serial_full += tm["compute_s"] * R / r_map
+        serial_full_cpu += tm["compute_cpu_s"] * R / r_map
     res["serial_full_s"] = serial_full
     res["serial_full_cpu_s"] = serial_full_cpu
 
     # 2. scaling on a stratified subset with the full task size
-    realisations = 50 if quick else 200
+    realisations = 50 if quick else R
     n_points = n_points or (8 if quick else 48)
     configs, _ = subset(paper, n_points, realisations)
     solves = sum(c.n_solves for c in configs)
@@ -142,9 +144,11 @@ def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(
         res["full_set_measured_s"] = time.perf_counter() - t
         res["full_set_nonconverged"] = sum(int(ds.attrs["n_nonconverged"])
                                            for ds in out.values())
-        codes = np.concatenate([ds["status"].values.ravel() for ds in out.values()])
-        res["full_set_status_counts"] = {int(c): int(n) for c, n in
-                                         zip(*np.unique(codes, return_counts=True))}
+        counts = {}
+        for ds in out.values():
+            for label, n in status_counts(ds).items():
+                counts[label] = counts.get(label, 0) + n
+        res["full_set_status_counts"] = counts
     res["load_avg_after"] = os.getloadavg()
     res["provenance"] = provenance({"quick": quick, "full": full, "n_points": n_points,
                                     "repeat": repeat,
@@ -168,8 +172,9 @@ def main(argv=None):
     if a.json:
         print(json.dumps(res))
         return 0
-    print(f"paper set: {res['points_full_set']} points x 200 realisations = "
-          f"{res['solves_full_set']} thermal solves at n = 5000 "
+    print(f"paper set: {res['points_full_set']} points x "
+          f"{res['solves_full_set'] // res['points_full_set']} realisations = "
+          f"{res['solves_full_set']} thermal solves at n = {res['n']} "
           f"(load average before {res['load_avg_before'][0]:.2f})")
     cm = res["cost_map"]
     print(f"1. cost map: all {res['points_full_set']} points x {cm['realisations']} "
@@ -197,7 +202,7 @@ def main(argv=None):
         t = res["full_set_measured_s"]
         print(f"full set measured: {t:.0f} s = {t / 60:.1f} min "
               f"({res['full_set_nonconverged']} of {res['solves_full_set']} not converged; "
-              f"solves per status code {res['full_set_status_counts']})")
+              f"solves per status {res['full_set_status_counts']})")
     print(f"(load average after {res['load_avg_after'][0]:.2f})")
     return 0
 

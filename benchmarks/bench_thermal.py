@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from mdrflash import Material, slide
-from mdrflash._provenance import provenance
+from mdrflash import Material, Status, slide
+from mdrflash.provenance import provenance
 from mdrflash.surface import self_affine_profiles
 
 TARGET = 5.0
@@ -59,9 +59,9 @@ def main(argv=None):
         ratio = t_t / t_i
         ratios.append(ratio)
         flash = np.array([r.dT_flash for r in th]) / mat.T0
-        jumps = sum("thermal force jump" in r.status for r in th)
-        p_i = np.mean([r.passes for r in iso])
-        p_t = np.mean([r.passes for r in th])
+        jumps = sum(r.status == Status.THERMAL_FORCE_JUMP for r in th)
+        p_i = np.mean([r.iterations for r in iso])
+        p_t = np.mean([r.iterations for r in th])
         conv = sum(r.converged for r in th)
         print(f"{vb:6g} {fb:6g} {t_i/R*1e3:7.3f}ms {t_t/R*1e3:7.3f}ms {ratio:6.2f} "
               f"{p_i:5.1f}/{p_t:5.1f} {np.nanmean(flash):13.2e} {np.nanmax(flash):8.2e} "

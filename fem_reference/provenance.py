@@ -5,8 +5,9 @@ from __future__ import annotations
 import platform
 import sys
 
-# version and commit come from the one implementation the distribution has
-from mdrflash._provenance import git_commit, package_version
+# version, commit and the numeric stack's versions come from the one implementation the
+# distribution has (mdrflash's public provenance module)
+from mdrflash.provenance import git_commit, package_version, stack_versions
 
 __all__ = ["package_version", "git_commit", "provenance"]
 
@@ -24,12 +25,14 @@ def provenance(parameters: dict | None = None, command: list[str] | None = None)
     Returns
     -------
     dict
-        ``version``, ``git_commit``, ``command``, ``python``, ``parameters``.
+        ``version``, ``git_commit``, ``command``, ``python``, ``versions`` (the numeric
+        stack), ``parameters``.
     """
     return {
         "version": package_version(),
         "git_commit": git_commit(),
         "command": list(sys.argv if command is None else command),
         "python": platform.python_version(),
+        "versions": dict(stack_versions()),
         "parameters": dict(parameters or {}),
     }

@@ -2,44 +2,38 @@
 
 Bad input exits with code 2 and one line on stderr (no traceback); a solve that does not
 converge exits with code 3.
+
+``mdrflash report`` only dispatches: the report is built by the validation scripts, which
+ship beside this package (``validation/`` in a source checkout, installed as
+``mdrflash_validation``) and import it; this package never imports them
+(:func:`report_provider`).
 """
 
 import argparse
-import json
-import math
+import importlib
+import importlib.util
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from .errors import ConvergenceError, ParameterError
+from .io import dumps
+from .material import DEFAULT_ACTIVATION, DEFAULT_T0
+
+#: names of the validation package: in a source checkout, and as installed
+REPORT_PROVIDERS = ("validation", "mdrflash_validation")
+#: files that identify the validation package (checked before it is imported)
+_PROVIDER_FILES = ("__init__.py", "_common.py", "report.py")
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports usage errors as one line on stderr with exit code 2."""
+class Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as :class:`ParameterError` (the CLIs print one line
+    on stderr and exit with code 2)."""
 
     def error(self, message):
         raise ParameterError(message)
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
-def dumps(obj):
-    """JSON text with NaN/inf written as null (valid JSON)."""
-    return json.dumps(_jsonable(obj), allow_nan=False)
 
 
 def load_profile(path):
@@ -55,8 +49,8 @@ def load_profile(path):
 
 
 def _cmd_surface(args):
+    from .provenance import provenance
     from .surface import self_affine_profile
-    from ._provenance import provenance
     t = time.perf_counter()
     z = self_affine_profile(args.n, args.dx, args.rms_height, args.hurst, seed=args.seed)
     params = dict(n=args.n, dx=args.dx, rms_height=args.rms_height, hurst=args.hurst,
@@ -104,15 +98,16 @@ def _cmd_slide(args):
     rows = res if isinstance(res, list) else [res]
     for r in rows:
         if not r.converged:
-            print(f"mdrflash: warning: {r.status}; force_residual={r.force_residual:.3e}",
-                  file=sys.stderr)
+            print(f"mdrflash: warning: {r.status_message}; "
+                  f"force_residual={r.force_residual:.3e}", file=sys.stderr)
     # temperatures whenever a conductivity is given (with --isothermal: at fixed viscosity)
     keys = list(rows[0].JSON_KEYS) + (list(rows[0].THERMAL_KEYS) if thermal_given else [])
     keys += ["converged", "n_clipped"]
-    from ._provenance import provenance
+    from .provenance import provenance
     params = {k_: v for k_, v in vars(args).items() if k_ != "func"}
     prov = provenance(params, {"seconds": seconds})
-    dicts = [dict({k_: getattr(r, k_) for k_ in keys}, provenance=prov) for r in rows]
+    dicts = [dict({k_: getattr(r, k_) for k_ in keys}, status=r.status.label,
+                  status_message=r.status_message, provenance=prov) for r in rows]
     if args.json:
         print(dumps(dicts if isinstance(res, list) else dicts[0]))
     else:
@@ -132,12 +127,38 @@ def _cmd_demo(args):
     return 0
 
 
+def report_provider():
+    """The report module of the validation package that ships with this mdrflash: the first
+    of :data:`REPORT_PROVIDERS` whose folder sits beside this package's folder (the
+    repository root of a checkout, site-packages for an installation) and holds the
+    validation files. A package of the same name elsewhere on ``sys.path`` (e.g. another work
+    tree's) is not used."""
+    here = Path(__file__).resolve().parent.parent
+    for name in REPORT_PROVIDERS:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            continue
+        if spec is None or not spec.submodule_search_locations:
+            continue
+        folder = Path(list(spec.submodule_search_locations)[0]).resolve()
+        if folder.parent == here and all((folder / f).is_file() for f in _PROVIDER_FILES):
+            return importlib.import_module(f"{name}.report")
+    raise ParameterError("mdrflash report needs the validation scripts, which are not "
+                         f"installed beside {here / 'mdrflash'}: install from a checkout "
+                         "(pip install -e .) or run python -m validation.report there")
+
+
+def _cmd_report(args, argv):
+    return report_provider().run_cli(argv, prog="mdrflash report")
+
+
 def build_parser():
-    p = _Parser(prog="mdrflash", description="Flash temperatures of a Kelvin MDR chain "
-                "sliding over a self-affine rough profile (Heise 2015).")
-    from ._provenance import package_version
+    p = Parser(prog="mdrflash", description="Flash temperatures of a Kelvin MDR chain "
+               "sliding over a self-affine rough profile (Heise 2015).")
+    from .provenance import package_version
     p.add_argument("--version", action="version", version=f"mdrflash {package_version()}")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", parser_class=Parser)
 
     s = sub.add_parser("surface", help="generate a self-affine profile")
     s.add_argument("--n", type=int, required=True, help="number of sites (>= 2)")
@@ -167,8 +188,10 @@ def build_parser():
     s.add_argument("--lambda-elastomer", type=float, help="elastomer conductivity [W/(m K)]")
     s.add_argument("--lambda-rigid", type=float, help="counter-body conductivity [W/(m K)] "
                    "(default inf with --lambda-elastomer)")
-    s.add_argument("--T0", type=float, default=300.0, help="reference temperature [K]")
-    s.add_argument("--activation", type=float, default=8.67, help="U0/(k_B T0) (default 8.67)")
+    s.add_argument("--T0", type=float, default=DEFAULT_T0,
+                   help=f"reference temperature [K] (default {DEFAULT_T0:g})")
+    s.add_argument("--activation", type=float, default=DEFAULT_ACTIVATION,
+                   help=f"U0/(k_B T0) (default {DEFAULT_ACTIVATION:g})")
     s.add_argument("--power", choices=("paper", "dissipated"), default="paper",
                    help="site power model (default paper, Eqs. 43-44)")
     s.add_argument("--elastic-term", choices=("trapezoid", "paper"), default="trapezoid",
@@ -180,14 +203,13 @@ def build_parser():
     s.add_argument("--full", action="store_true", help="more realisations")
     s.set_defaults(func=_cmd_demo)
 
-    for hook in ("sweep_cli", "report_cli"):
-        try:
-            mod = __import__(f"mdrflash.{hook}", fromlist=["register"])
-        except ModuleNotFoundError as exc:
-            if exc.name != f"mdrflash.{hook}":
-                raise
-            continue
-        mod.register(sub)
+    from .sweep_cli import register
+    register(sub)
+
+    s = sub.add_parser("report", add_help=False,
+                       help="run the validation scripts and write the validation report "
+                            "(mdrflash report --help: its options)")
+    s.set_defaults(func=_cmd_report, takes_rest=True)
     return p
 
 
@@ -195,10 +217,16 @@ def main(argv=None):
     """Entry point of the ``mdrflash`` console script; returns the exit code."""
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args, rest = parser.parse_known_args(argv)
         if not getattr(args, "func", None):
+            if rest:
+                parser.error(f"unrecognized arguments: {' '.join(rest)}")
             parser.print_help()
             return 2
+        if getattr(args, "takes_rest", False):
+            return args.func(args, rest)
+        if rest:
+            parser.error(f"unrecognized arguments: {' '.join(rest)}")
         return args.func(args)
     except ParameterError as exc:
         print(f"mdrflash: error: {exc}", file=sys.stderr)

@@ -4,13 +4,16 @@ import time
 
 import numpy as np
 
-from ._provenance import provenance
+from . import paper
 from .material import Material
+from .provenance import provenance
 from .solver import slide
 from .surface import self_affine_profiles
 
-DEMO = dict(n=5000, dx=2e-6, rms_height=1e-6, hurst=0.7, seed=1, shear_modulus=1e6,
-            viscosity=1e4, lambda_star=1e-6)
+#: the paper's set-up (:mod:`mdrflash.paper`) at H = 0.7
+DEMO = dict(n=paper.N, dx=paper.DX, rms_height=paper.RMS_HEIGHT, hurst=paper.MAP_HURST,
+            seed=paper.SEED, shear_modulus=paper.SHEAR_MODULUS, viscosity=paper.VISCOSITY,
+            lambda_star=paper.LAMBDA_STAR)
 
 
 def run_demo(quick=True):

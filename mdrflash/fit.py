@@ -17,13 +17,14 @@ a slope that depends on the range).
 Paper reference values (Eq. 58, piecewise linear in H): :func:`paper_exponents`.
 """
 
-import json
 import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from . import io
 from .errors import ParameterError
+from .status import usable
 
 #: (variable, axis) -> key of :func:`paper_exponents` that the paper's fit of it gives.
 PAPER_EXPONENT_FOR = {("dT_flash", "vbar"): "beta_T", ("dT_flash", "Fbar"): "alpha_T",
@@ -235,8 +236,6 @@ def select_at(ds, at):
 
 
 MASKS = ("failed", "nonconverged", "none")
-_FORCE_JUMPS = (1, 5)  # status codes of solves whose target lies inside a (thermal) force jump
-JUMP_KEEP_TOL = 0.05   # such a solve is kept when its force is within 5 % of the target
 
 
 def fit_dataset(ds, variable, along, xmin=None, xmax=None, *, at=None, n_boot=1000, seed=0,
@@ -260,12 +259,13 @@ def fit_dataset(ds, variable, along, xmin=None, xmax=None, *, at=None, n_boot=10
         As in :func:`fit_power_law`. The replicate streams of the coordinates are independent
         (``SeedSequence(seed, spawn_key=(k,))`` for the k-th coordinate, C order).
     mask : {"failed", "nonconverged", "none"}
-        Solves treated as missing (NaN) before averaging. ``failed`` (default): solves that
-        did not converge for another reason than a force jump (iteration limit, no
-        self-consistent contact state or temperature); a force-jump solve (status 1, or 5
-        for the thermal form) is a valid steady state at a normal force off the target by its
-        reported ``force_residual`` and is kept when that is within ``JUMP_KEEP_TOL`` (5 %,
-        the size of the largest isothermal jumps seen at n = 5000). ``nonconverged``: every solve with ``converged == False``. ``none``: keep all
+        Solves treated as missing (NaN) before averaging. ``failed`` (default): the solves
+        that are not :func:`mdrflash.status.usable` (iteration limit, no self-consistent
+        contact state or temperature, solver exception); a (thermal) force-jump solve is a
+        steady state at a normal force off the target by its reported ``force_residual`` and
+        is kept when that is within ``USABLE_FORCE_RTOL`` (5 %; a dataset without
+        ``force_residual`` keeps every jump state). ``nonconverged``: every solve with
+        ``converged == False``. ``none``: keep all
         (failed solves already carry NaN for ``mu``, ``indentation`` and temperatures, but not
         for ``contact_fraction``). With ``nan_policy="propagate"`` a point with a missing
         solve is excluded and counted.
@@ -280,7 +280,7 @@ def fit_dataset(ds, variable, along, xmin=None, xmax=None, *, at=None, n_boot=10
         ``along``, the requested range, ``at`` (JSON) and provenance (JSON).
     """
     import xarray as xr
-    from ._provenance import provenance
+    from .provenance import provenance
     if variable not in ds.data_vars:
         raise ParameterError(f"no variable {variable!r}; variables are "
                              f"{', '.join(map(str, ds.data_vars))}")
@@ -294,14 +294,11 @@ def fit_dataset(ds, variable, along, xmin=None, xmax=None, *, at=None, n_boot=10
     if mask not in MASKS:
         raise ParameterError(f"mask must be one of {MASKS}, got {mask!r}")
     da = da.astype(float)
-    if mask != "none" and "converged" in ds:
-        keep = ds["converged"].astype(bool)
-        if mask == "failed" and "status" in ds:
-            jump = ds["status"].isin(_FORCE_JUMPS)
-            if "force_residual" in ds:
-                jump = jump & (abs(ds["force_residual"]) <= JUMP_KEEP_TOL)
-            keep = keep | jump
-        da = da.where(keep)
+    if mask == "failed" and "status" in ds:
+        da = da.where(usable(ds["status"], ds["force_residual"] if "force_residual" in ds
+                             else 0.0))
+    elif mask != "none" and "converged" in ds:
+        da = da.where(ds["converged"].astype(bool))
     others = [d for d in da.dims if d not in (along, realisation_dim)]
     da = da.transpose(*others, along, realisation_dim)
     x = da[along].values.astype(float)
@@ -335,9 +332,9 @@ def fit_dataset(ds, variable, along, xmin=None, xmax=None, *, at=None, n_boot=10
               "n_boot": n_boot, "seed": seed, "mask": mask,
               "nan_policy": nan_policy, "source_config_hash": ds.attrs.get("config_hash")}
     out.attrs = {"variable": variable, "along": along,
-                 "range": json.dumps([xmin, xmax]), "at": json.dumps(at or {}), "mask": mask,
+                 "range": io.dumps([xmin, xmax]), "at": io.dumps(at or {}), "mask": mask,
                  "source_config_hash": str(ds.attrs.get("config_hash", "")),
-                 "provenance": json.dumps(provenance(params))}
+                 "provenance": io.dumps(provenance(params))}
     return out
 
 

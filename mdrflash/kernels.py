@@ -13,11 +13,12 @@ Conventions (PHYSICS.md §2-3)
   ``m`` towards decreasing ``i`` (wrapping) is the exact steady state.
 * ``slope_i = (z_i - z_{i+1})/dx``; tangential force ``F_x = Σ f_i slope_i``.
 
-Status codes returned by the drivers: 0 converged, 1 target inside a force jump (residual
-reported), 2 iteration limit, 3 a site with no self-consistent contact state, 4 no positive
-self-consistent temperature, 5 target inside a window of indentations with no
-self-consistent thermal state (the thermal form of a force jump; the nearest self-consistent
-state is returned with its residual).
+Status codes returned by the drivers are the values of :class:`mdrflash.status.Status`, as
+plain ints (``ST_*`` below): converged, target inside a force jump (residual reported),
+iteration limit, a site with no self-consistent contact state, no positive self-consistent
+temperature, target inside a window of indentations with no self-consistent thermal state
+(the thermal form of a force jump; the nearest self-consistent state is returned with its
+residual).
 
 The plain-Python twins used by the tests are in :mod:`mdrflash.reference`.
 """
@@ -27,7 +28,15 @@ import math
 import numpy as np
 from numba import njit
 
-ST_OK, ST_JUMP, ST_MAXIT, ST_INCONSISTENT, ST_NO_TEMPERATURE, ST_THERMAL_JUMP = 0, 1, 2, 3, 4, 5
+from .status import Status
+
+# plain ints (compile-time constants of the kernels; the drivers return them in int tuples)
+ST_OK = int(Status.CONVERGED)
+ST_JUMP = int(Status.FORCE_JUMP)
+ST_MAXIT = int(Status.ITERATION_LIMIT)
+ST_INCONSISTENT = int(Status.INCONSISTENT_CONTACT)
+ST_NO_TEMPERATURE = int(Status.NO_TEMPERATURE)
+ST_THERMAL_JUMP = int(Status.THERMAL_FORCE_JUMP)
 
 # Free deflections below TINY [m] are flushed to zero: far downstream of a contact the
 # relaxation underflows into subnormal numbers, whose arithmetic is ~100x slower. The change

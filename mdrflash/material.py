@@ -9,16 +9,19 @@ Nomenclature (Heise 2015)
 * Kelvin element of a site (Fig. 1): spring ``k = 2 G dx/(1 - ν)`` in parallel with a damper
   ``k τ``, ``τ = η/G`` (ν = 1/2 gives ``k = 4 G dx``).
 * Viscosity law (Eqs. 27-28): ``η(T) = η0 (T/T0) exp[Ũ (T0/T - 1)]``.
-* Winkler thermal conductance of a site (Eq. 38): ``2 λ* dx``; ``T_i - T0 = p_i/(2 λ* dx)``.
+* Winkler thermal conductance of a site (Eqs. 38-41): ``2 λ* dx``, so that
+  ``T_i - T0 = p_i/(2 λ* dx)`` (Eq. 42).
 """
 
 import math
 from dataclasses import dataclass
 
+from . import paper
 from .errors import ParameterError, check_finite_positive
 
-DEFAULT_T0 = 300.0
-DEFAULT_ACTIVATION = 8.67  # a 30 K rise halves η at 300 K (Popov, quoted in the paper)
+#: defaults: the paper's T0 [K] and Ũ (a 30 K rise halves η at 300 K; Popov, quoted there)
+DEFAULT_T0 = paper.T0
+DEFAULT_ACTIVATION = paper.ACTIVATION
 PAPER_ALT_ACTIVATION = 141.0  # a 5 K rise shifts the spectrum one decade (Lyashenko et al.)
 
 

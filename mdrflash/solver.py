@@ -23,26 +23,12 @@ import numpy as np
 from . import kernels
 from .errors import ConvergenceError, ParameterError, check_finite_positive
 from .material import Material
+from .status import Status
 
 FORCE_RTOL = 1e-10
 MAX_PASSES = 200
 POWER_MODELS = ("paper", "dissipated")
 ELASTIC_TERMS = ("trapezoid", "paper")
-
-_STATUS_TEXT = {
-    kernels.ST_OK: "converged",
-    kernels.ST_JUMP: "target normal force lies inside a force jump (a site starting to touch "
-                     "behind a contact); the jump's indentation is returned with its residual",
-    kernels.ST_MAXIT: "iteration limit reached before the force tolerance",
-    kernels.ST_INCONSISTENT: "a site has no self-consistent contact state (its contact "
-                             "status flips with its own temperature)",
-    kernels.ST_NO_TEMPERATURE: "no positive self-consistent temperature exists",
-    kernels.ST_THERMAL_JUMP: "target normal force lies inside a thermal force jump: between "
-                             "the returned state and the next one a grazing site has no "
-                             "self-consistent contact state (its status flips with its own "
-                             "temperature); the nearest self-consistent state is returned "
-                             "with its residual",
-}
 
 
 @dataclass
@@ -73,8 +59,11 @@ class SlideResult:
         Sites whose force was clipped at 0 (expected 0 with the trapezoidal term).
     converged : bool
         Whether every tolerance was met; ``status`` says why not.
-    passes : int
-        Number of exact ring passes used (the iterations).
+    status : Status
+        Outcome code (an int; :class:`mdrflash.status.Status`); ``status_message`` says it in
+        words, ``status_site`` is the site it concerns (-1: none).
+    iterations : int
+        Number of exact ring passes used.
     w, f, contact : ndarray
         Deflection [m], site force [N], contact mask.
     p, T, tau : ndarray or None
@@ -101,8 +90,8 @@ class SlideResult:
     force_residual: float | None
     n_clipped: int
     converged: bool
-    status: str
-    passes: int
+    status: Status
+    iterations: int
     velocity: float
     dx: float
     isothermal: bool
@@ -117,11 +106,12 @@ class SlideResult:
     dT_flash: float | None = None
     residual: float | None = None
     energy_residual: float = float("nan")
+    status_site: int = -1
 
     @property
-    def iterations(self):
-        """Alias of ``passes``: exact ring passes used by the solve."""
-        return self.passes
+    def status_message(self):
+        """The status in words, with the site it concerns."""
+        return Status(self.status).describe(self.status_site)
 
     JSON_KEYS = ("mu", "normal_force", "tangential_force", "indentation", "n_contact",
                  "contact_fraction", "contact_slope", "rms_slope", "vbar", "Fbar",
@@ -133,8 +123,9 @@ class SlideResult:
         keys = list(self.JSON_KEYS)
         if thermal or (thermal is None and self.T is not None):
             keys += list(self.THERMAL_KEYS)
-        keys += ["converged", "status", "n_clipped", "contact_length", "passes"]
-        out = {}
+        keys += [k for k in ("converged", "n_clipped", "contact_length", "iterations")
+                 if k not in keys]
+        out = {"status": Status(self.status).label, "status_message": self.status_message}
         for key in keys:
             v = getattr(self, key)
             if isinstance(v, (np.floating, float)):
@@ -392,13 +383,12 @@ def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx)
     force_res = None if FN is None else (F - FN) / FN
     ok = st == kernels.ST_OK or (st in (kernels.ST_JUMP, kernels.ST_THERMAL_JUMP)
                                  and abs(force_res) <= ctx.rtol)
-    status = _STATUS_TEXT[st]
-    if st in (kernels.ST_INCONSISTENT, kernels.ST_NO_TEMPERATURE, kernels.ST_THERMAL_JUMP) \
-            and bad >= 0:
-        status += f" (site {bad})"
+    status = Status(st)
+    site = bad if st in (kernels.ST_INCONSISTENT, kernels.ST_NO_TEMPERATURE,
+                         kernels.ST_THERMAL_JUMP) and bad >= 0 else -1
     if not ok and st in (kernels.ST_MAXIT, kernels.ST_INCONSISTENT, kernels.ST_NO_TEMPERATURE):
         if ctx.strict:
-            raise ConvergenceError(f"slide did not converge: {status}; "
+            raise ConvergenceError(f"slide did not converge: {status.describe(site)}; "
                                    f"force residual {force_res}, {passes} passes")
         mu = Fx = z0 = float("nan")
         dT_mean = dT_flash = float("nan") if T is not None else None
@@ -408,7 +398,7 @@ def _build(z, h, z0, F, Fx, ncl, passes, st, bad, FN, w, f, contact, theta, ctx)
         n_contact=nc, contact_fraction=nc / n, contact_length=nc * ctx.dx, contact_slope=cs,
         rms_slope=rms, vbar=ctx.vbar, Fbar=float(F / (ctx.k * h)) if h > 0 else float("nan"),
         force_residual=None if force_res is None else float(force_res), n_clipped=ncl,
-        converged=bool(ok), status=status, passes=passes, velocity=ctx.v0, dx=ctx.dx,
+        converged=bool(ok), status=status, iterations=passes, velocity=ctx.v0, dx=ctx.dx,
         isothermal=not ctx.thermal, power_model=ctx.power, w=w, f=f, contact=contact, p=p,
         T=T, tau=tau, dT_mean=dT_mean, dT_flash=dT_flash, residual=residual,
-        energy_residual=float(e_res))
+        energy_residual=float(e_res), status_site=site)

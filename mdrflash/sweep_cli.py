@@ -8,9 +8,9 @@ import json
 import logging
 import math
 import os
-import signal
 import sys
 
+from . import io
 from .errors import ParameterError
 
 
@@ -81,8 +81,12 @@ def _setup_logging():
 
 
 def _cmd_sweep(args):
-    from .sweep import load_sweeps, run_sweep, run_sweeps
-    configs = load_sweeps(args.config)
+    from .sweep import run_sweep, run_sweeps, sweeps_from_dict
+    from .sweep.config import is_multi, read_toml
+    from .sweep.executors import sigterm_as_interrupt
+    d = read_toml(args.config)
+    multi = is_multi(d)
+    configs = sweeps_from_dict(d)
     if args.only:
         names = [c.name for c in configs]
         unknown = [n for n in args.only if n not in names]
@@ -102,14 +106,11 @@ def _cmd_sweep(args):
               resume=not args.restart, keep_chunks=args.keep_chunks)
     # SIGTERM (e.g. a batch system's time limit) stops like Ctrl-C: pool workers are
     # terminated and the finished chunks stay on disk for the next run
-    old = signal.signal(signal.SIGTERM, _raise_interrupt)
-    try:
-        if len(configs) == 1 and not args.only and not _is_multi(args.config):
+    with sigterm_as_interrupt():
+        if len(configs) == 1 and not args.only and not multi:
             datasets = {configs[0].name: run_sweep(configs[0], args.out, **kw)}
         else:
             datasets = run_sweeps(configs, args.out, **kw)
-    finally:
-        signal.signal(signal.SIGTERM, old)
     summary = {}
     for name, ds in datasets.items():
         prov = json.loads(ds.attrs["provenance"])
@@ -120,24 +121,15 @@ def _cmd_sweep(args):
                          "chunks_reused": int(ds.attrs["chunks_reused"]),
                          "wall_s": prov["timings"]["wall_s"]}
     if args.json:
-        print(json.dumps({"out": args.out, "sweeps": summary}))
+        print(io.dumps({"out": args.out, "sweeps": summary}))
     else:
         for name, d in summary.items():
             dims = " x ".join(f"{k} {v}" for k, v in d["dims"].items())
-            print(f"{args.out}{'' if len(summary) == 1 and not _is_multi(args.config) else ':' + name}"
+            print(f"{args.out}{'' if len(summary) == 1 and not multi else ':' + name}"
                   f": {dims}; {d['n_solves']} solves, {d['n_nonconverged']} not converged; "
                   f"{d['chunks_computed']} chunks computed, {d['chunks_reused']} reused; "
                   f"{d['wall_s']:.1f} s")
     return 0
-
-
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
-def _is_multi(path):
-    from .sweep import _read_toml
-    return "sweep" in _read_toml(path)
 
 
 def _parse_at(items):
@@ -159,7 +151,6 @@ def _num(v):
 
 
 def _cmd_fit(args):
-    from ._provenance import provenance
     from .fit import PAPER_EXPONENT_FOR, fit_dataset, paper_exponents
     from .sweep import open_results, result_groups
     if args.n_boot < 0:
@@ -207,14 +198,13 @@ def _cmd_fit(args):
             rows.append(row)
         records["" if g is None else g] = rows
     if args.json:
-        print(json.dumps({"results": args.results, "variable": args.var, "along": args.along,
-                          "range": [args.xmin, args.xmax], "at": at, "n_boot": args.n_boot,
-                          "mask": args.mask,
-                          "fits": records,
-                          "provenance": provenance({"results": args.results, "var": args.var,
-                                                    "along": args.along, "at": at,
-                                                    "range": [args.xmin, args.xmax]})},
-                         allow_nan=False))
+        from .provenance import provenance
+        print(io.dumps({"results": args.results, "variable": args.var, "along": args.along,
+                        "range": [args.xmin, args.xmax], "at": at, "n_boot": args.n_boot,
+                        "mask": args.mask, "fits": records,
+                        "provenance": provenance({"results": args.results, "var": args.var,
+                                                  "along": args.along, "at": at,
+                                                  "range": [args.xmin, args.xmax]})}))
         return 0
     rng = f"[{'-inf' if args.xmin is None else f'{args.xmin:g}'}, " \
           f"{'inf' if args.xmax is None else f'{args.xmax:g}'}]"

@@ -2,15 +2,16 @@ import numpy as np
 import pytest
 
 import mdrflash as m
+from mdrflash import paper
 
-DX = 2e-6
-H_RMS = 1e-6
+DX = paper.DX
+H_RMS = paper.RMS_HEIGHT
 
 
 @pytest.fixture(scope="session")
 def material():
     """The paper's material (G = 1 MPa, eta0 = 1e4 Pa s), isothermal."""
-    return m.Material(shear_modulus=1e6, viscosity=1e4)
+    return m.Material(shear_modulus=paper.SHEAR_MODULUS, viscosity=paper.VISCOSITY)
 
 
 @pytest.fixture(scope="session")

@@ -67,6 +67,7 @@ def test_slide_json_thermal_and_text_profile(zfile, tmp_path, capsys):
                 isothermal=False, power="dissipated")
     assert abs(d["dT_flash"] - r.dT_flash) <= 1e-12 * r.dT_flash
     assert d["iterations"] == r.iterations
+    assert d["status"] == r.status.label and d["status_message"] == r.status_message
 
 
 def test_slide_isothermal_viscosity_with_temperatures(zfile, capsys):

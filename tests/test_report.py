@@ -12,12 +12,11 @@ import re
 import numpy as np
 import pytest
 
-from mdrflash import analytic
+from mdrflash import analytic, paper
 from mdrflash.cli import main
-from mdrflash.report import load_validation, read_csv
-
-load_validation()
-from validation import _common as C  # noqa: E402
+from validation import _common as C
+from validation.report import (CheckRow, Figure, Heading, Paragraph, Table, code, escape, link,
+                               md, read_csv, to_html, to_markdown)
 
 COMMIT = re.compile(r"[0-9a-f]{40}(-dirty)?")
 
@@ -42,9 +41,14 @@ def _headline_table(text):
     rows = []
     for line in sec.splitlines():
         if line.startswith("| ") and not line.startswith("| Check"):
-            cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+            cells = [_unescape(c.strip()) for c in re.split(r"(?<!\\)\|", line)[1:-1]]
             rows.append(cells)
     return rows
+
+
+def _unescape(text):
+    """CommonMark backslash escapes undone (the report escapes plain text)."""
+    return re.sub(r"\\([!-/:-@\[-`{-~])", r"\1", text)
 
 
 def test_exit_code_and_files(report_dir):
@@ -100,14 +104,13 @@ def test_headline_numbers_recomputed_from_data(report_dir, checks):
     d = out / "data"
     # Eq. 55 in full contact, from the raw isothermal sweep and the library formula
     iso = open_results(d / "sweeps" / "fig5_isothermal.nc")
-    P = C.PAPER
     lam = 1e-4
-    k = 4 * P["shear_modulus"] * P["dx"]
-    tau0 = P["viscosity"] / P["shear_modulus"]
-    v0 = iso["vbar"] * P["dx"] / tau0
+    k = 4 * paper.SHEAR_MODULUS * paper.DX
+    tau0 = paper.VISCOSITY / paper.SHEAR_MODULUS
+    v0 = iso["vbar"] * paper.DX / tau0
     eq55 = xr.apply_ufunc(np.vectorize(lambda v, g: analytic.full_contact_mean_temperature(
-        k, tau0, v, g, lam, P["dx"])), v0, iso["rms_slope"])
-    full = (iso["contact_fraction"] == 1.0) & (eq55 >= 1e-3 * P["T0"])
+        k, tau0, v, g, lam, paper.DX)), v0, iso["rms_slope"])
+    full = (iso["contact_fraction"] == 1.0) & (eq55 >= 1e-3 * paper.T0)
     dev = float(abs(iso["dT_mean"] / eq55 - 1).where(full).max())
     assert dev == pytest.approx(checks[("fig5_mean_temperature", "isothermal_eq55")]["value"],
                                 rel=1e-6, abs=1e-15)
@@ -137,7 +140,7 @@ def test_headline_numbers_recomputed_from_data(report_dir, checks):
     assert m == checks[("fig8_exponents", "max_diff_all")]["value"]
     # energy residual of the paper model, from the raw sweep
     pw = open_results(d / "sweeps" / "power_models.nc")
-    ok = C.valid(pw)
+    ok = C.usable(pw)
     er = float(pw["energy_residual"].sel(power="paper").where(ok.sel(power="paper")).mean())
     assert er == pytest.approx(checks[("check_power_models", "residual_paper_mean")]["value"],
                                rel=1e-12)
@@ -194,7 +197,7 @@ def test_chain_states_vtu(report_dir):
     files = sorted((out / "vtu").glob("fig6_flash_map_*.vtu"))
     assert len(files) == 3
     m = meshio.read(files[0])
-    assert m.points.shape == (C.PAPER["n"], 3)
+    assert m.points.shape == (paper.N, 3)
     for key in ("w", "f", "p", "T", "contact", "indentation"):
         assert key in m.point_data
     side = json.loads(files[0].with_name(files[0].name + ".json").read_text())
@@ -219,3 +222,50 @@ def test_cli_bad_values(tmp_path, capsys):
     assert main(["report", "--quick", "--out", str(tmp_path / "r"), "--workers", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(e.startswith("mdrflash: error:") for e in err)
+
+
+# ------------------------------------------------------------------------------ rendering
+# (no report run: the typed blocks through Markdown and markdown-it-py)
+
+PLAIN = ["λ* = 1e-6 W/(m K) and p_i, w_{i+1}, 2*a*b, _x_, [t](u), `c`, a <b> c, x | y, \\",
+         "max |slope − 2| <= tol", "fig5_mean_temperature/isothermal_eq55"]
+
+
+@pytest.mark.parametrize("text", PLAIN)
+def test_plain_text_survives_markdown_and_html(text, tmp_path):
+    """Plain text is escaped: the HTML shows exactly the text (no emphasis, links, code)."""
+    import html as H
+    from markdown_it import MarkdownIt
+    body = MarkdownIt("commonmark").render(md(text))
+    assert body == f"<p>{H.escape(text, quote=False)}</p>\n"
+    assert _unescape(escape(text)) == text
+    page = to_html(to_markdown([Table(("a",), ((text,),))]), tmp_path, "t")
+    assert f"<td>{H.escape(text, quote=False)}</td>" in page
+
+
+def test_blocks_to_html_ids_verdicts_and_embedded_figures(tmp_path):
+    png = b"\x89PNG\r\n\x1a\n" + b"0" * 20
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "f.png").write_bytes(png)
+    rows = [CheckRow("s", "check", "a", "label a", 1.5, passed=True, tolerance=0.1,
+                     criterion="x <= tol"),
+            CheckRow("s", "check", "b", "label b", 2.5, passed=False, tolerance=0.1),
+            CheckRow("s", "finding", "c", "label c", 3.5, unit="K")]
+    blocks = [Heading("Report (quick)", 1), Paragraph(md("see ", link("data", "data/x.csv"),
+                                                          " and ", code("a_b"))),
+              Heading("Headline verdicts"),
+              Table(("Check", "Value", "Verdict"), tuple((r.label, r.shown_value, r.verdict)
+                                                         for r in rows)),
+              Heading("Checks", 3), Heading("Checks", 3), Figure("figures/f.png", "a figure")]
+    text = to_markdown(blocks)
+    assert "[data](data/x.csv)" in text and "`a_b`" in text and "![a figure](figures/f.png)" in text
+    page = to_html(text, tmp_path, "Report")
+    assert '<h1 id="report-quick">' in page and '<h2 id="headline-verdicts">' in page
+    assert '<h3 id="checks">' in page and '<h3 id="checks-1">' in page  # repeated: numbered
+    assert [r.verdict for r in rows] == ["PASS", "FAIL", "INFO"]
+    for v in ("PASS", "FAIL", "INFO"):
+        assert f'<td class="{v}">{v}</td>' in page
+    assert '<a href="data/x.csv">data</a>' in page and "<code>a_b</code>" in page
+    import base64
+    assert f'src="data:image/png;base64,{base64.b64encode(png).decode()}"' in page
+    assert "figures/f.png" in page  # the caption still links the file

@@ -66,7 +66,7 @@ def test_force_balance(hurst, vbar, Fbar, material):
     r = m.slide(z, DX, material, vbar=vbar, Fbar=Fbar)
     k = material.stiffness(DX)
     FN = Fbar * k * np.std(z)
-    assert r.converged, r.status
+    assert r.converged, r.status_message
     assert abs(r.normal_force - FN) <= 1e-10 * FN
     assert abs(r.f.sum() - FN) <= 1e-10 * FN
     assert r.n_clipped == 0
@@ -179,7 +179,7 @@ def test_force_jump_reported_not_hidden():
     assert jumps[j] > 20 * np.median(jumps)
     target = 0.5 * (F[j] + F[j + 1])
     r = m.slide(z, DX, mat, vbar=vb, normal_force=target)
-    assert not r.converged and "jump" in r.status
+    assert not r.converged and r.status == m.Status.FORCE_JUMP
     assert abs(r.force_residual) > 1e-4
     assert abs(r.normal_force - r.f.sum()) <= 1e-12 * r.normal_force
     assert z0s[j] <= r.indentation <= z0s[j + 1]

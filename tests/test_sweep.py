@@ -18,13 +18,15 @@ import xarray as xr
 
 import mdrflash.solver
 import mdrflash.sweep as sw
+from mdrflash import paper
 from mdrflash.cli import main
 from mdrflash.errors import ParameterError
 from mdrflash.fit import fit_dataset
+from mdrflash.status import FORCE_JUMPS, Status
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLES = os.path.join(ROOT, "examples")
-HELPER = os.path.join(ROOT, "tests", "_sweep_helpers", "slow_sweep.py")
+HELPER = os.path.join(ROOT, "tests", "_sweep_helpers", "blocking_sweep.py")
 
 # a small thermal sweep: 2 H x 3 vbar x 2 Fbar x 6 realisations of n = 256 sites
 SMALL = {
@@ -100,7 +102,7 @@ def test_to_dict_round_trip(path):
 
 def test_paper_full_toml_is_the_paper_set():
     from_file = sw.load_sweeps(os.path.join(EXAMPLES, "paper_full.toml"))
-    assert from_file == sw.paper_sweeps()
+    assert from_file == paper.paper_sweeps()
     assert [c.name for c in from_file] == ["map", "vbar_cut", "Fbar_cut"]
     assert sum(c.n_points for c in from_file) == 16 * 16 + 2 * 9 * 16
     assert {c.realisations for c in from_file} == {200}
@@ -197,8 +199,9 @@ def test_dataset_layout_units_and_provenance(small_serial):
 def test_status_and_converged_agree(small_serial):
     ds = small_serial
     st, ok = ds["status"].values, ds["converged"].values
-    assert np.all((st[ok] <= 1) | (st[ok] == 5))  # converged: ok, or a jump met within tol
-    failed = (st >= 2) & (st != 5)  # 5: thermal force jump, a flagged self-consistent state
+    # converged: converged, or a (thermal) jump met within the solver's tolerance
+    assert np.all(np.isin(st[ok], (Status.CONVERGED,) + FORCE_JUMPS))
+    failed = np.isin(st, [s for s in Status if s.failed])
     assert np.all(~ok[failed])
     assert np.all(np.isnan(ds["dT_flash"].values[failed]))
     assert np.all(np.isnan(ds["mu"].values[failed]))
@@ -233,8 +236,9 @@ def test_dask_cluster_equals_serial(small_serial, how):
 
 
 def test_dask_is_imported_only_when_asked_for(monkeypatch):
-    code = ("import sys, mdrflash.sweep as sw; c = sw.SweepConfig.from_toml(sys.argv[1]); "
-            "sw.run_sweep(sw.dataclasses.replace(c, realisations=1, hurst=(0.7,)), "
+    code = ("import dataclasses, sys, mdrflash.sweep as sw; "
+            "c = sw.SweepConfig.from_toml(sys.argv[1]); "
+            "sw.run_sweep(dataclasses.replace(c, realisations=1, hurst=(0.7,)), "
             "progress=False); print('distributed' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code,
                           os.path.join(EXAMPLES, "quick_sweep.toml")], capture_output=True,
@@ -302,11 +306,11 @@ def test_common_random_numbers_across_hurst():
 def test_nonconverged_solves_are_recorded_not_dropped(monkeypatch):
     """A failed solve (here forced by wrapping the solver) stays in the dataset, flagged."""
     real = mdrflash.solver.slide
-    failure = mdrflash.solver._STATUS_TEXT[3]
 
     def slide_failing_row1(*args, **kw):
         rows = real(*args, **kw)
-        rows[1] = dataclasses.replace(rows[1], converged=False, status=failure + " (site 3)",
+        rows[1] = dataclasses.replace(rows[1], converged=False,
+                                      status=Status.INCONSISTENT_CONTACT, status_site=3,
                                       mu=float("nan"), dT_flash=float("nan"),
                                       dT_mean=float("nan"))
         return rows
@@ -317,7 +321,7 @@ def test_nonconverged_solves_are_recorded_not_dropped(monkeypatch):
     assert ds["mu"].shape == (1, 1, 1, 3)
     row = ds.isel(hurst=0, vbar=0, Fbar=0)
     assert list(row["converged"].values) == [True, False, True]
-    assert int(row["status"][1]) == 3
+    assert int(row["status"][1]) == Status.INCONSISTENT_CONTACT == 3
     assert np.isnan(row["dT_flash"][1].item()) and np.isfinite(row["dT_flash"][0].item())
     assert ds.attrs["n_nonconverged"] == 1
     assert np.isfinite(row["contact_fraction"][1].item())   # recorded as computed
@@ -325,7 +329,7 @@ def test_nonconverged_solves_are_recorded_not_dropped(monkeypatch):
 
 def test_a_solve_that_raises_is_recorded_and_the_others_kept(monkeypatch, tmp_path):
     """An arithmetic error of the solver in one realisation: the chunk is redone row by row,
-    the raising row is recorded as failed (status STATUS_EXCEPTION), the others are the
+    the raising row is recorded as failed (status Status.EXCEPTION), the others are the
     numbers of a normal run, and the record survives a resume from checkpoints."""
     from mdrflash.surface import realisation_rng, self_affine_profile
     c = small(surface__hurst=[1.5], axes__vbar=[0.3], axes__Fbar=[5.0], surface__realisations=4)
@@ -346,7 +350,7 @@ def test_a_solve_that_raises_is_recorded_and_the_others_kept(monkeypatch, tmp_pa
         ds = sw.run_sweep(c, out, keep_chunks=True, progress=False)
         assert ds.attrs["chunks_reused"] == run
         row = ds.isel(hurst=0, vbar=0, Fbar=0)
-        assert list(row["status"].values[[2]]) == [sw.STATUS_EXCEPTION]
+        assert list(row["status"].values[[2]]) == [Status.EXCEPTION]
         assert not bool(row["converged"][2]) and np.isnan(row["mu"][2].item())
         assert ds.attrs["n_exceptions"] == 1
         assert json.loads(ds.attrs["exceptions"])[0]["realisation"] == 2
@@ -380,29 +384,21 @@ def test_resume_reuses_every_chunk_and_rejects_a_changed_config(small_serial, tm
 
 def test_resume_refuses_checkpoints_of_other_solver_code(small_serial, tmp_path,
                                                           monkeypatch):
-    """Checkpoints record the solver's source fingerprint; resuming them under other solver
-    code is an error (it would mix the numbers of two solvers), --restart discards them."""
-    import ast
+    """Checkpoints record the solver's source fingerprint (a hash of whole files); resuming
+    them under other solver code is an error (it would mix the numbers of two solvers),
+    --restart discards them."""
     import hashlib
 
-    from mdrflash import _provenance as prov
+    from mdrflash import provenance as prov
     out = str(tmp_path / "f.nc")
     first = sw.run_sweep(small(), out, chunk_realisations=3, keep_chunks=True, progress=False)
     h = hashlib.sha256()
     root = os.path.dirname(prov.__file__)
+    assert "sweep/task.py" in prov.SOLVER_FILES and "kernels.py" in prov.SOLVER_FILES
     for name in prov.SOLVER_FILES:
         h.update(name.encode())
         with open(os.path.join(root, name), "rb") as fh:
             h.update(fh.read())
-    with open(os.path.join(root, "sweep.py"), encoding="utf-8") as fh:
-        text = fh.read()
-    nodes = {}
-    for n in ast.parse(text).body:
-        names = [n.name] if isinstance(n, ast.FunctionDef) else \
-            [t.id for t in getattr(n, "targets", []) if isinstance(t, ast.Name)]
-        nodes.update({k: n for k in names})
-    for part in prov.SWEEP_PARTS:
-        h.update(ast.get_source_segment(text, nodes[part]).encode())
     assert first.attrs["solver_fingerprint"] == h.hexdigest() == prov.solver_fingerprint()
     with open(os.path.join(out + ".chunks", "sweep", "manifest.json")) as fh:
         assert json.load(fh)["solver_fingerprint"] == h.hexdigest()
@@ -415,27 +411,24 @@ def test_resume_refuses_checkpoints_of_other_solver_code(small_serial, tmp_path,
     assert_same_results(small_serial, fresh)
 
 
-def _interrupt(tmp_path, sig, delay=0.25, chunks_before=3):
-    """Start the slowed serial sweep in a subprocess, send ``sig`` once ``chunks_before``
-    chunks exist; return (out path, chunk dir, return code, chunk files at the interrupt)."""
+CHUNKS_BEFORE = 3
+
+
+def _interrupt(tmp_path, sig, chunks_before=CHUNKS_BEFORE):
+    """Start the serial sweep in a subprocess that blocks once ``chunks_before`` chunks are
+    checkpointed (before it solves the next one) and says so on stdout; then send ``sig``.
+    Return (out path, chunk dir, return code, stderr)."""
     cfg = write_toml(tmp_path / "small.toml", SMALL)
     out = str(tmp_path / "x.nc")
     chunk_dir = os.path.join(out + ".chunks", "sweep")
-    proc = subprocess.Popen([sys.executable, HELPER, cfg, out, str(delay),
+    proc = subprocess.Popen([sys.executable, HELPER, cfg, out, str(chunks_before),
                              "--chunk-realisations", "3"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, cwd=str(tmp_path))
-    t0 = time.monotonic()
-    done = []
     try:
-        while time.monotonic() - t0 < 60:
-            if os.path.isdir(chunk_dir):
-                done = [f for f in os.listdir(chunk_dir) if f.endswith(".npz")]
-                if len(done) >= chunks_before:
-                    break
-            assert proc.poll() is None, proc.communicate()
-            time.sleep(0.02)
+        line = proc.stdout.readline()            # blocks until the helper is parked
+        assert line.strip() == b"blocked", (line, proc.communicate())
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=30)
+        _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -454,7 +447,7 @@ def test_interrupted_sweep_resumes_without_recomputing(small_serial, tmp_path, s
     left = sorted(os.listdir(chunk_dir))
     assert not [f for f in left if ".tmp" in f] or sig == signal.SIGKILL
     chunks = [f for f in left if f.endswith(".npz")]
-    assert 3 <= len(chunks) < 24, chunks                    # interrupted mid-run
+    assert len(chunks) == CHUNKS_BEFORE, chunks             # interrupted mid-run
     stamps = {f: os.stat(os.path.join(chunk_dir, f)).st_mtime_ns for f in chunks}
     for f in chunks:                                        # every checkpoint is complete
         with np.load(os.path.join(chunk_dir, f), allow_pickle=False) as z:

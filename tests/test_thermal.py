@@ -284,7 +284,7 @@ def test_thermal_force_jump_returns_nearest_self_consistent_state():
     mt = mat(1e-6)
     rs = m.slide(Z, DX, mt, vbar=3.0, Fbar=5.0, isothermal=False, strict=False)
     iso = m.slide(Z, DX, mt, vbar=3.0, Fbar=5.0, strict=False)
-    jumps = [(r, ri, zr) for r, ri, zr in zip(rs, iso, Z) if "thermal force jump" in r.status]
+    jumps = [(r, ri, zr) for r, ri, zr in zip(rs, iso, Z) if r.status == m.Status.THERMAL_FORCE_JUMP]
     assert len(jumps) >= 1
     for r, ri, zr in jumps:
         assert not r.converged and ri.converged  # the isothermal target is met
@@ -308,7 +308,7 @@ def test_strong_coupling_outside_monotone_range_does_not_crash(hurst, r, vb):
     from mdrflash.surface import realisation_rng
     z = m.self_affine_profile(5000, DX, H_RMS, hurst, rng=realisation_rng(1, r))
     res = m.slide(z, DX, mat(1e-4), vbar=vb, Fbar=3e4, isothermal=False, strict=False)
-    assert not res.converged and res.status  # flagged either way
+    assert not res.converged and res.status != m.Status.CONVERGED  # flagged either way
     if res.force_residual is not None and math.isfinite(res.mu):
         assert res.residual <= 1e-12
 
@@ -425,7 +425,7 @@ def test_thermal_force_jump_is_the_nearer_window_edge(vb, Fb, rows):
     stepping and 60 bisections on the status) is not nearer to the target."""
     Z = m.self_affine_profiles(5000, DX, H_RMS, 0.7, 20, seed=1)[list(rows)]
     rs = m.slide(Z, DX, mat(1e-6), vbar=vb, Fbar=Fb, isothermal=False, strict=False)
-    jumps = [(r, zr) for r, zr in zip(rs, Z) if "thermal force jump" in r.status]
+    jumps = [(r, zr) for r, zr in zip(rs, Z) if r.status == m.Status.THERMAL_FORCE_JUMP]
     assert len(jumps) >= 2
     for r, zr in jumps:
         FN = r.normal_force / (1.0 + r.force_residual)
@@ -479,7 +479,7 @@ def test_regression_vanishing_newton_step_without_upper_bracket():
     z = m.self_affine_profile(5000, DX, H_RMS, 0.0, rng=realisation_rng(1, 2))
     r = m.slide(z, DX, mat(1e-6), vbar=10.0, Fbar=0.5, isothermal=False, strict=False)
     assert r.converged and abs(r.force_residual) <= 1e-10 and r.residual <= 1e-12
-    assert r.passes < 60
+    assert r.iterations < 60
 
 
 def test_regression_window_edge_decided_at_rounding_level():
@@ -493,7 +493,7 @@ def test_regression_window_edge_decided_at_rounding_level():
     z = m.self_affine_profile(5000, DX, H_RMS, 0.7, rng=realisation_rng(1, 27))
     vb = 0.398107170553  # the sweep's grid value, as written to its file
     r = m.slide(z, DX, mat(1e-6), vbar=vb, Fbar=3.1547867224, isothermal=False, strict=False)
-    assert "thermal force jump" in r.status and abs(r.force_residual) <= 1e-3
+    assert r.status == m.Status.THERMAL_FORCE_JUMP and abs(r.force_residual) <= 1e-3
     assert r.residual <= 1e-12
     dc = m.slide(z, DX, mat(1e-6), vbar=vb, indentation=r.indentation, isothermal=False)
     assert dc.converged and abs(dc.normal_force - r.normal_force) <= 1e-12 * r.normal_force

@@ -11,12 +11,25 @@ import math
 import numpy as np
 import pytest
 
-from mdrflash.report import load_validation
-
-validation = load_validation()
-from validation import _common as C  # noqa: E402  (after the package is located)
+import validation
+from mdrflash import io, paper
+from mdrflash.status import Status
+from validation import _common as C
 
 SCRIPTS = validation.SCRIPTS
+
+
+def test_scripts_import_each_other_relatively():
+    """The package works under its installed name too: no script imports ``validation.``
+    absolutely."""
+    import ast
+    from pathlib import Path
+    for f in Path(validation.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0:
+                assert not (node.module or "").startswith("validation"), (f.name, node.module)
+            if isinstance(node, ast.Import):
+                assert not any(a.name.startswith("validation") for a in node.names), f.name
 
 
 @pytest.fixture(scope="session")
@@ -63,7 +76,7 @@ def test_result_contract(quick_results, name):
         assert all(len(row) == len(tab["columns"]) for row in tab["rows"])
     for ds in res["data"].values():
         assert isinstance(ds, xr.Dataset)
-    C.to_json(res["parameters"])  # JSON-ready
+    io.dumps(res["parameters"])  # JSON-ready
 
 
 def test_fig5_headline_numbers(quick_results):
@@ -81,13 +94,13 @@ def test_fig5_headline_numbers(quick_results):
 def test_full_contact_ratios(quick_results):
     res = quick_results["check_full_contact"]
     d = res["data"]["ratios"]
-    full = (d["contact_fraction"] == 1.0) & (d["eq55"] >= 1e-3 * C.PAPER["T0"])
+    full = (d["contact_fraction"] == 1.0) & (d["eq55"] >= 1e-3 * paper.T0)
     dev = abs(d["iso_paper_ratio"] - 1).where(full)
     assert float(dev.max()) <= 1e-10
     # the thermal mean lies inside its own viscosity bracket in full contact
     ft = d["th_paper_full"] == 1.0
     r, lo, hi = d["th_paper_ratio"], d["th_paper_lo"], d["th_paper_hi"]
-    slack = 1e-12 + 1e-12 / (d["B"] * C.PAPER["T0"])
+    slack = 1e-12 + 1e-12 / (d["B"] * paper.T0)
     assert bool(((r >= lo - slack) & (r <= hi + slack)).where(ft, True).all())
 
 
@@ -104,7 +117,7 @@ def test_failures_are_counted(quick_results):
     for name, key in (("fig4_friction_map", "map"), ("fig6_flash_map", "map")):
         d = quick_results[name]["data"][key]
         R = quick_results[name]["parameters"]["sweep"]["surface"]["realisations"]
-        assert np.allclose(d["n_valid"] / R + d["failed_fraction"], 1.0)
+        assert np.allclose(d["n_usable"] / R + d["failed_fraction"], 1.0)
         assert float(d["failed_fraction"].max()) > 0  # the strong-heating corner fails
     f4 = quick_results["fig4_friction_map"]
     assert 0 < _finding(f4, "failed_fraction")["value"] < 0.5
@@ -131,12 +144,34 @@ def test_monotone_steps_exact():
     assert worst == pytest.approx(2.0) and m[0, 1] == pytest.approx(2.0)
 
 
-def test_exception_status_matches_sweep():
-    import mdrflash.sweep as sw
-    assert C.EXCEPTION_STATUS == getattr(sw, "STATUS_EXCEPTION", C.EXCEPTION_STATUS)
-    assert C.FORCE_JUMPS == tuple(i for i, m in enumerate(sw.STATUS_MEANINGS) if "jump" in m)
-    from mdrflash import fit
-    assert C.JUMP_RTOL == getattr(fit, "JUMP_KEEP_TOL", C.JUMP_RTOL)  # same rule as the fits
+def test_report_fits_and_figures_share_one_usable_rule():
+    """The report's mask (validation), the fits' default mask and mdrflash.status.usable are
+    one rule: on a dataset holding every status, each keeps the same solves."""
+    import xarray as xr
+
+    from mdrflash.fit import fit_dataset
+    from mdrflash.status import USABLE_FORCE_RTOL, usable
+    st = np.array([int(s) for s in Status for _ in range(3)], dtype=np.int8)
+    res = np.tile([0.0, 0.5 * USABLE_FORCE_RTOL, 2 * USABLE_FORCE_RTOL], len(Status))
+    conv = (st == Status.CONVERGED) | (np.isin(st, [1, 5]) & (res == 0.0))
+    n = st.size
+    dims = ("vbar", "realisation")
+    ds = xr.Dataset({"status": (dims, np.tile(st, (2, 1))),
+                     "force_residual": (dims, np.tile(res, (2, 1))),
+                     "converged": (dims, np.tile(conv, (2, 1))),
+                     "y": (dims, np.ones((2, n)))},
+                    coords={"vbar": [1.0, 2.0], "realisation": np.arange(n)})
+    expected = np.isin(st, [0]) | (np.isin(st, [1, 5]) & (res <= USABLE_FORCE_RTOL))
+    np.testing.assert_array_equal(C.usable(ds).values[0], expected)
+    np.testing.assert_array_equal(usable(ds["status"], ds["force_residual"]).values[0], expected)
+    assert [bool(usable(int(s), r)) for s, r in zip(st, res)] == list(expected)
+    # the fits' default mask: y = v̄ on the usable solves, 100 on the others; averaged over
+    # the kept realisations, the exponent is exactly 1 only if the mask is the same rule
+    ds["y"] = xr.where(C.usable(ds), ds["vbar"], 100.0).transpose(*dims)
+    fit = fit_dataset(ds, "y", "vbar", n_boot=0, nan_policy="omit")
+    assert abs(float(fit["exponent"]) - 1.0) <= 1e-12
+    unmasked = fit_dataset(ds, "y", "vbar", n_boot=0, nan_policy="omit", mask="none")
+    assert abs(float(unmasked["exponent"]) - 1.0) > 0.1
 
 
 def test_fmt():
@@ -149,7 +184,7 @@ def test_fmt():
 
 
 def _tiny_config(name="tiny"):
-    return C.sweep_config(name, (0.7,), (0.1, 1.0), (0.5,), 3, n=256)
+    return paper.sweep_config(name, (0.7,), (0.1, 1.0), (0.5,), 3, n=256)
 
 
 def test_sweep_disk_cache(tmp_path):
@@ -183,7 +218,7 @@ def test_sweep_fallback_records_exceptions(monkeypatch):
     C.clear_cache()
     assert ds.attrs["n_exceptions"] == 1
     bad = ds.sel(hurst=0.7, vbar=1.0, Fbar=0.5, realisation=1)
-    assert int(bad["status"]) == C.EXCEPTION_STATUS and not bool(bad["converged"])
+    assert int(bad["status"]) == Status.EXCEPTION and not bool(bad["converged"])
     assert math.isnan(float(bad["mu"]))
     assert bool(C.failed(ds).sel(hurst=0.7, vbar=1.0, Fbar=0.5, realisation=1))
     ref = real(next(p for _, p in _tiny_config("flaky").points() if p["vbar"] == 0.1), 0, 3)

@@ -1,4 +1,11 @@
-"""Validation of mdrflash against Heise (2015): one importable script per figure or check.
+"""Validation of mdrflash against Heise (2015): one importable script per figure or check,
+and the report that runs them all (:mod:`.report`, behind ``mdrflash report``).
+
+This package builds on :mod:`mdrflash` (and :mod:`fem_reference`) and is never imported by
+them. In a source checkout it is the top-level folder ``validation/`` (``python -m
+validation.fig5_mean_temperature``); an installation puts it into site-packages as
+``mdrflash_validation`` (a generic top-level name like ``validation`` would collide with
+other distributions). The modules import each other relatively, so both names work.
 
 Every script ``validation/<name>.py`` has
 
@@ -9,7 +16,7 @@ Every script ``validation/<name>.py`` has
 * ``plot(result, outdir) -> list of dict``: the figures of one result (PNG files with
   provenance metadata), each ``{"file": path, "caption": text}``.
 * ``main()``: ``python -m validation.<name> [--quick] [--out DIR]`` runs, plots and prints
-  the checks.
+  the checks (``python -m validation.report --quick --out DIR`` writes the whole report).
 
 The dict returned by ``run`` (the contract the report and the tests rely on):
 

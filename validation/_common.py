@@ -1,24 +1,22 @@
-"""Shared set-up of the validation scripts (a helper module, not a script).
+"""Shared helpers of the validation scripts (a helper module, not a script).
 
-* The paper's Section 3 set-up (:data:`PAPER`) and the default thermal coupling.
+* The paper's set-up, grids and sweeps come from :mod:`mdrflash.paper`.
 * :func:`sweep`: :func:`mdrflash.sweep.run_sweep` with an in-process cache (several scripts
   share one grid) and an on-disk cache in ``workdir`` (a finished sweep file with the same
   configuration hash is read back, an interrupted one resumes from its checkpoints).
-* Masks over realisations: a solve is *valid* when it converged or when its target force lay
-  inside a force jump (PHYSICS.md §2) or a thermal force jump (a grazing site without a
-  self-consistent contact state between two states): the nearest state is returned with its
-  residual, a real steady state at a slightly different force. It has *failed* otherwise
-  (iteration limit, no self-consistent contact state or temperature, solver exception;
-  observables NaN). Failures are counted and
-  shown at every point, never dropped silently.
+* Masks over realisations: a solve is *usable* (:func:`mdrflash.status.usable`) when it
+  converged or when its target force lay inside a force jump (PHYSICS.md §2) or a thermal
+  force jump (a grazing site without a self-consistent contact state between two states) and
+  the nearest state returned is within ``USABLE_FORCE_RTOL`` of the target: a real steady
+  state at a slightly different force. It has *failed* otherwise (iteration limit, no
+  self-consistent contact state or temperature, solver exception, or a jump state too far
+  off). Failures are counted and shown at every point, never dropped silently.
 * :func:`check` / :func:`finding`: the entries of a script's ``checks`` and ``findings``.
 * :func:`save_png`: figures with provenance in the PNG metadata.
 """
 
 import argparse
-import json
 import math
-import os
 import shutil
 import sys
 import time
@@ -26,77 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-#: Heise (2015), Section 3: N = 5000 sites of dx = 2 µm, h = 1 µm, G = 1 MPa, η0 = 1e4 Pa s
-#: (τ0 = 10 ms), T0 = 300 K, Ũ = 8.67; master seed of the realisations.
-PAPER = {"n": 5000, "dx": 2e-6, "rms_height": 1e-6, "shear_modulus": 1e6, "viscosity": 1e4,
-         "T0": 300.0, "activation": 8.67, "seed": 1}
-#: Default effective conductivity λ* [W/(m K)]: Λ = G h²/(λ* τ0 T0) ≈ 0.33, ΔT_flash/T0 of a
-#: few % at v̄ = 10 (the paper's Fig. 6).
-LAMBDA_STAR = 1e-6
-#: status codes of :mod:`mdrflash.sweep` (``STATUS_MEANINGS``) used here: a target force inside
-#: a force jump (isothermal) or a thermal force jump (a grazing site without a self-consistent
-#: state between two states): the nearest state is returned, flagged with its force residual
-FORCE_JUMP = 1
-THERMAL_FORCE_JUMP = 5
-FORCE_JUMPS = (FORCE_JUMP, THERMAL_FORCE_JUMP)
-#: a flagged jump state stands in for the target only within this relative force residual
-#: (isothermal jumps stay below ~1 %; thermal ones at strong heating can be off by ×10)
-JUMP_RTOL = 0.05
-#: status recorded by the fallback loop of :func:`sweep` for a solve that raised
-EXCEPTION_STATUS = -2
+from mdrflash import io, status
+from mdrflash.provenance import git_commit, package_version, provenance, solver_fingerprint
 
 _CACHE = {}
-
-
-# ---------------------------------------------------------------------------------------------
-# set-up
-# ---------------------------------------------------------------------------------------------
-
-def log_grid(lo, hi, num):
-    """``num`` log-spaced values from ``lo`` to ``hi`` (12 significant digits, exact ends)."""
-    if num == 1:
-        return (float(lo),)
-    vals = [float(f"{v:.12g}") for v in np.logspace(math.log10(lo), math.log10(hi), num)]
-    vals[0], vals[-1] = float(lo), float(hi)
-    return tuple(vals)
-
-
-def lin_grid(lo, hi, num):
-    """``num`` equally spaced values (12 significant digits)."""
-    return tuple(float(f"{v:.12g}") for v in np.linspace(lo, hi, num))
-
-
-def material(lambda_star=LAMBDA_STAR, **changes):
-    """The paper's :class:`mdrflash.Material` with ``lambda_star`` [W/(m K)]."""
-    import mdrflash
-    p = dict(PAPER)
-    p.update(changes)
-    return mdrflash.Material(p["shear_modulus"], p["viscosity"], lambda_star=lambda_star,
-                             T0=p["T0"], activation=p["activation"])
-
-
-def stiffness():
-    """Site stiffness ``k = 4 G dx`` [N/m] of the paper's set-up (ν = 1/2)."""
-    return material().stiffness(PAPER["dx"])
-
-
-def profiles(hurst, realisations, n=None, seed=None):
-    """The realisations ``0..realisations-1`` exactly as a sweep draws them, shape (R, n) [m]."""
-    from mdrflash.surface import self_affine_profiles
-    return self_affine_profiles(n or PAPER["n"], PAPER["dx"], PAPER["rms_height"], hurst,
-                                realisations, PAPER["seed"] if seed is None else seed)
-
-
-def sweep_config(name, hurst, vbar, Fbar, realisations, *, lambda_star=LAMBDA_STAR,
-                 isothermal=False, power="paper", n=None):
-    """A :class:`mdrflash.sweep.SweepConfig` on the paper's set-up."""
-    from mdrflash.sweep import SweepConfig
-    return SweepConfig(name=name, hurst=tuple(hurst), vbar=tuple(vbar), Fbar=tuple(Fbar),
-                       n=n or PAPER["n"], dx=PAPER["dx"], rms_height=PAPER["rms_height"],
-                       realisations=realisations, seed=PAPER["seed"],
-                       shear_modulus=PAPER["shear_modulus"], viscosity=PAPER["viscosity"],
-                       lambda_star=lambda_star, T0=PAPER["T0"], activation=PAPER["activation"],
-                       power=power, isothermal=bool(isothermal))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -115,7 +46,7 @@ def sweep(config, *, workdir=None, workers=None):
     If the solver raises an arithmetic error inside a batch (a solver bug; the report lists
     it), the sweep is redone point by point with :func:`mdrflash.sweep.solve_chunk` per
     realisation, and a solve that raises is recorded as failed with status
-    :data:`EXCEPTION_STATUS` (counted in ``attrs["n_exceptions"]``).
+    ``Status.EXCEPTION`` (counted in ``attrs["n_exceptions"]``).
     """
     from mdrflash.sweep import open_results, run_sweep
     key = config.config_hash()
@@ -126,7 +57,7 @@ def sweep(config, *, workdir=None, workers=None):
     code = code_fingerprint()
     if key in _CACHE:
         if out is not None and not out.exists():  # computed earlier without this workdir
-            _write_sweep(_CACHE[key], out)
+            io.write_netcdf(out, _CACHE[key])
             _code_file(out).write_text(code)
         return _CACHE[key]
     resume = False
@@ -142,21 +73,19 @@ def sweep(config, *, workdir=None, workers=None):
     t = time.perf_counter()
     try:
         ds = run_sweep(config, out, workers=workers, progress=False, resume=resume)
-        ds.attrs["n_exceptions"] = 0
         ds.attrs["seconds"] = time.perf_counter() - t
     except ArithmeticError as exc:
         ds = _sweep_by_rows(config, exc)
         ds.attrs["seconds"] = time.perf_counter() - t
         if out is not None:
-            _write_sweep(ds, out)
+            io.write_netcdf(out, ds)
             shutil.rmtree(f"{out}.chunks", ignore_errors=True)  # the crashed run's checkpoints
     _CACHE[key] = ds
     return ds
 
 
 def code_fingerprint():
-    """The solver's source fingerprint (:func:`mdrflash._provenance.solver_fingerprint`)."""
-    from mdrflash._provenance import solver_fingerprint
+    """The solver's source fingerprint (:func:`mdrflash.provenance.solver_fingerprint`)."""
     return solver_fingerprint()
 
 
@@ -164,21 +93,13 @@ def _code_file(out):
     return Path(out).with_name(Path(out).name + ".code")
 
 
-def _write_sweep(ds, out):
-    """Write a sweep Dataset atomically (NetCDF via h5netcdf)."""
-    tmp = Path(out).with_name(Path(out).name + f".tmp{os.getpid()}")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, out)
-
-
 def _sweep_by_rows(config, exc):
     """Serial fallback of :func:`sweep`: every point, a solve that raises is recorded failed."""
-    import xarray as xr
-
-    from mdrflash._provenance import provenance
     from mdrflash.sweep import VARIABLES, solve_chunk
-    arrays = {name: np.full(config.shape, np.nan if d == "f8" else (False if d == "?" else -1),
-                            dtype=d) for name, (d, _, _) in VARIABLES.items()}
+    from mdrflash.sweep.dataset import build_dataset
+    from mdrflash.sweep.task import FILL
+    arrays = {name: np.full(config.shape, FILL[d], dtype=d)
+              for name, (d, _, _) in VARIABLES.items()}
     messages = []
     for idx, params in config.points():
         try:
@@ -189,7 +110,7 @@ def _sweep_by_rows(config, exc):
                 try:
                     blocks.append((r, solve_chunk(params, r, r + 1)))
                 except ArithmeticError as e:
-                    arrays["status"][idx + (r,)] = EXCEPTION_STATUS
+                    arrays["status"][idx + (r,)] = int(status.Status.EXCEPTION)
                     arrays["converged"][idx + (r,)] = False
                     messages.append({"point": {k: params[k] for k in config.axes},
                                      "realisation": r, "error": f"{type(e).__name__}: {e}"})
@@ -197,16 +118,9 @@ def _sweep_by_rows(config, exc):
             m = len(res["mu"])
             for name in VARIABLES:
                 arrays[name][idx + (slice(r0, r0 + m),)] = res[name]
-    coords = {name: (name, np.array(v)) for name, v in config.axes.items()}
-    coords["realisation"] = ("realisation", np.arange(config.realisations, dtype=np.int32))
-    ds = xr.Dataset({name: (config.dims, arrays[name], {"units": u, "long_name": ln})
-                     for name, (_, u, ln) in VARIABLES.items()}, coords=coords)
-    ds.attrs = {"sweep_name": config.name, "config": json.dumps(config.to_dict(), sort_keys=True),
-                "config_hash": config.config_hash(), "T0": config.T0,
-                "n_exceptions": len(messages), "exceptions": json.dumps(messages),
-                "fallback_reason": f"{type(exc).__name__}: {exc}",
-                "provenance": json.dumps(provenance({"config": config.to_dict()}))}
-    return ds
+    return build_dataset(config, arrays, errors=messages,
+                         run_attrs={"fallback_reason": f"{type(exc).__name__}: {exc}"},
+                         run_provenance=({"executor": "serial fallback (validation)"}, {}))
 
 
 def clear_cache():
@@ -214,50 +128,44 @@ def clear_cache():
     _CACHE.clear()
 
 
-def valid(ds):
-    """Solves to average over: converged, or a flagged (thermal) force-jump state whose force
-    is within :data:`JUMP_RTOL` of the target."""
-    near = abs(ds["force_residual"]) <= JUMP_RTOL
-    return ds["converged"].astype(bool) | (ds["status"].isin(FORCE_JUMPS) & near)
+def usable(ds):
+    """Solves to average over (:func:`mdrflash.status.usable` of a sweep dataset)."""
+    return status.usable(ds["status"], ds["force_residual"])
 
 
 def failed(ds):
     """Solves without a usable state at the target: no self-consistent state (NaN observables:
     iteration limit, no consistent contact state or temperature, solver exception) or a jump
-    state more than :data:`JUMP_RTOL` off the target force."""
-    return ~valid(ds)
+    state more than ``USABLE_FORCE_RTOL`` off the target force."""
+    return ~usable(ds)
 
 
 def off_target(ds):
-    """Flagged jump states more than :data:`JUMP_RTOL` off the target force (excluded)."""
-    return (ds["status"].isin(FORCE_JUMPS) & ~ds["converged"].astype(bool)
-            & ~(abs(ds["force_residual"]) <= JUMP_RTOL))
+    """Flagged jump states more than ``USABLE_FORCE_RTOL`` off the target force (excluded)."""
+    return status.is_jump(ds["status"]) & ~usable(ds)
 
 
 def jump(ds):
-    """Flagged (thermal) force-jump states kept in the means (within :data:`JUMP_RTOL`)."""
-    return ds["status"].isin(FORCE_JUMPS) & ~ds["converged"].astype(bool) & valid(ds)
-
-
-def mean_valid(da, ds):
-    """Mean over realisations of the valid solves (NaN where none is valid)."""
-    return da.where(valid(ds)).mean("realisation")
+    """Flagged (thermal) force-jump states kept in the means (within ``USABLE_FORCE_RTOL``;
+    jump states that met the solver's own tolerance count as converged)."""
+    return status.is_jump(ds["status"]) & ~ds["converged"].astype(bool) & usable(ds)
 
 
 def point_stats(ds):
-    """Per point: ``n_valid``; ``failed_fraction`` (excluded: no state, or off target), of it
+    """Per point: ``n_usable``; ``failed_fraction`` (excluded: no state, or off target), of it
     ``off_target_fraction``; kept flagged states ``force_jump_fraction`` (both kinds), of them
     ``thermal_jump_fraction``; ``max_abs_force_residual`` of the kept flagged states."""
     import xarray as xr
     R = ds.sizes["realisation"]
     fj = jump(ds)
     res = abs(ds["force_residual"]).where(fj)
+    thermal = fj & (ds["status"] == status.Status.THERMAL_FORCE_JUMP)
     return xr.Dataset({
-        "n_valid": valid(ds).sum("realisation").astype(np.int32),
+        "n_usable": usable(ds).sum("realisation").astype(np.int32),
         "failed_fraction": failed(ds).sum("realisation") / R,
         "off_target_fraction": off_target(ds).sum("realisation") / R,
         "force_jump_fraction": fj.sum("realisation") / R,
-        "thermal_jump_fraction": (fj & (ds["status"] == THERMAL_FORCE_JUMP)).sum("realisation") / R,
+        "thermal_jump_fraction": thermal.sum("realisation") / R,
         "max_abs_force_residual": res.max("realisation").fillna(0.0),
     })
 
@@ -353,12 +261,12 @@ def chain_state(z, dx, res, **params):
             "indentation": np.asarray(z, float) + (res.indentation if math.isfinite(res.indentation) else 0.0),
             "parameters": {**params, "mu": res.mu, "contact_fraction": res.contact_fraction,
                            "dT_mean": res.dT_mean, "dT_flash": res.dT_flash,
-                           "converged": res.converged, "status": res.status}}
+                           "converged": res.converged, "status": res.status.label,
+                           "status_message": res.status_message}}
 
 
 def provenance_of(result):
     """Provenance dict of a script result (version, commit, command, parameters, timings)."""
-    from mdrflash._provenance import provenance
     return provenance({"script": result.get("name"), "quick": result.get("quick"),
                        **result.get("parameters", {})}, result.get("timings", {}))
 
@@ -380,7 +288,7 @@ def save_png(fig, path, result, title=""):
     meta = {"Title": title or result.get("title", ""), "Author": "mdrflash validation",
             "Software": f"mdrflash {prov['version']} (commit {prov['git_commit']})",
             "Source": result.get("name", ""), "Creation Time": prov["created"],
-            "Description": json.dumps(prov, default=_json_default)}
+            "Description": io.dumps(prov)}
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, metadata=meta)
@@ -390,40 +298,10 @@ def save_png(fig, path, result, title=""):
 
 def stamp(fig, result):
     """A one-line provenance stamp at the figure's bottom edge."""
-    from mdrflash._provenance import git_commit, package_version
     mode = "quick" if result.get("quick") else "full"
     fig.text(0.995, 0.003, f"mdrflash {package_version()} · {git_commit()[:12]} · "
              f"{result.get('name')} ({mode})", ha="right", va="bottom", fontsize=6,
              color="0.45")
-
-
-def _json_default(o):
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.bool_,)):
-        return bool(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    return str(o)
-
-
-def to_json(obj, **kw):
-    """JSON text of ``obj`` with numpy scalars/arrays converted; NaN written as null."""
-    return json.dumps(_nan_to_none(obj), default=_json_default, allow_nan=False, **kw)
-
-
-def _nan_to_none(obj):
-    if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_nan_to_none(v) for v in obj]
-    if isinstance(obj, (float, np.floating)) and not math.isfinite(float(obj)):
-        return None
-    return obj
 
 
 def script_main(module, argv=None):

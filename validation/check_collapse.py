@@ -15,14 +15,18 @@ import time
 
 import numpy as np
 
-from validation import _common as C
+from mdrflash import paper
+from mdrflash.io import dumps
+
+from . import _common as C
 
 NAME = "check_collapse"
 #: set A: the paper's; set B: every dimensional input different (ν = 1/2 in both)
-SET_A = {"shear_modulus": 1e6, "viscosity": 1e4, "dx": 2e-6, "rms_height": 1e-6, "T0": 300.0}
+SET_A = {"shear_modulus": paper.SHEAR_MODULUS, "viscosity": paper.VISCOSITY, "dx": paper.DX,
+         "rms_height": paper.RMS_HEIGHT, "T0": paper.T0}
 SET_B = {"shear_modulus": 3.7e6, "viscosity": 220.0, "dx": 7e-6, "rms_height": 0.3e-6, "T0": 250.0}
 LAMBDA = 0.33      # thermal group Λ
-ACTIVATION = 8.67  # Ũ
+ACTIVATION = paper.ACTIVATION  # Ũ
 POINTS = ((0.1, 0.5), (1.0, 5.0), (10.0, 5.0), (10.0, 0.5), (0.01, 50.0))
 HURST = {True: (0.7,), False: (-0.5, 0.7, 2.0)}
 REALISATIONS = {True: 3, False: 8}
@@ -47,7 +51,7 @@ def _solve(p, H, R, vb, fb, isothermal, power, Lambda=LAMBDA):
     import mdrflash
     from mdrflash.surface import self_affine_profiles
     mat = _material(p, Lambda)
-    Z = self_affine_profiles(C.PAPER["n"], p["dx"], p["rms_height"], H, R, C.PAPER["seed"])
+    Z = self_affine_profiles(paper.N, p["dx"], p["rms_height"], H, R, paper.SEED)
     tau0 = mat.relaxation_time
     k = mat.stiffness(p["dx"])
     v0 = vb * p["dx"] / tau0
@@ -58,7 +62,7 @@ def _solve(p, H, R, vb, fb, isothermal, power, Lambda=LAMBDA):
     obs = np.array([[r.mu / r.rms_slope, r.contact_fraction, r.indentation / h,
                      r.dT_mean / T0, r.dT_flash / T0, r.Fbar, r.contact_slope * dx / h]
                     for r in rs])
-    meta = [(bool(r.converged), r.status, int(r.passes)) for r in rs]
+    meta = [(bool(r.converged), int(r.status), int(r.iterations)) for r in rs]
     mu = np.array([r.mu for r in rs])
     return obs, meta, mu, (mat, k, v0, FN)
 
@@ -72,7 +76,7 @@ def run(quick=False, *, workdir=None, workers=None):
     cases = [(H, vb, fb, iso, pw) for H in Hs for vb, fb in POINTS for iso in (True, False)
              for pw in ("paper", "dissipated")]
     diffs = np.full((len(cases), len(OBSERVABLES)), np.nan)
-    same_meta, dpasses, mu_scale, control = [], [], [], []
+    same_meta, diterations, mu_scale, control = [], [], [], []
     groups = []
     for c, (H, vb, fb, iso, pw) in enumerate(cases):
         oa, ma, mua, (mat_a, ka, va, Fa) = _solve(SET_A, H, R, vb, fb, iso, pw)
@@ -84,7 +88,7 @@ def run(quick=False, *, workdir=None, workers=None):
             np.isnan(oa) & np.isnan(ob), 0.0, np.inf))
         diffs[c] = np.max(rel[both], axis=0) if both.any() else np.nan
         same_meta.append(all(a[:2] == b[:2] for a, b in zip(ma, mb)))
-        dpasses.append(max(abs(a[2] - b[2]) for a, b in zip(ma, mb)))
+        diterations.append(max(abs(a[2] - b[2]) for a, b in zip(ma, mb)))
         scale = (SET_B["rms_height"] / SET_B["dx"]) / (SET_A["rms_height"] / SET_A["dx"])
         with np.errstate(invalid="ignore"):
             mu_scale.append(float(np.nanmax(np.abs(mub / mua / scale - 1)[both])) if both.any() else np.nan)
@@ -143,7 +147,7 @@ def run(quick=False, *, workdir=None, workers=None):
     }
     data = xr.Dataset({"max_rel_diff": (("case", "observable"), diffs)},
                       coords={"case": np.arange(len(cases)), "observable": list(OBSERVABLES)})
-    data.attrs = {"cases": C.to_json([list(c) for c in cases]), "tolerance": TOL}
+    data.attrs = {"cases": dumps([list(c) for c in cases]), "tolerance": TOL}
     summary = (
         "Two physical parameter sets that share v̄, F̄, Λ and Ũ (set B: G = 3.7 MPa, "
         "η0 = 220 Pa s, dx = 7 µm, h = 0.3 µm, T0 = 250 K) give the same μ/∇z, N_c/N, z0/h, "
@@ -157,8 +161,8 @@ def run(quick=False, *, workdir=None, workers=None):
                                     "activation": ACTIVATION, "points": POINTS,
                                     "hurst": list(Hs), "realisations": R},
                      "checks": checks, "findings": [C.finding(
-                         "passes_difference", "largest difference of the iteration counts A vs B",
-                         int(max(dpasses)), digits=3,
+                         "iterations_difference", "largest difference of the iteration counts A vs B",
+                         int(max(diterations)), digits=3,
                          detail="a force-jump solve bisects z0 until the bracket reaches rounding, "
                                 "so its pass count can differ by a few between the sets; the "
                                 "states agree (collapse check)")], "tables": tables,

@@ -19,11 +19,14 @@ import time
 
 import numpy as np
 
-from validation import _common as C
+from mdrflash import paper
+from mdrflash.io import dumps
+
+from . import _common as C
 
 NAME = "check_fem_winkler"
 KAPPA = 1e-7  # [m²/s] elastomer thermal diffusivity assumed for the implication table
-TAU0 = C.PAPER["viscosity"] / C.PAPER["shear_modulus"]
+TAU0 = paper.VISCOSITY / paper.SHEAR_MODULUS
 QUICK = {"pecletes": (0.0, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0), "base_cells": 12, "locate": False,
          "sensitivity_base_cells": 16, "sensitivity_pecletes": (0.0, 0.01, 0.03, 0.1),
          "field_base_cells": 12}
@@ -73,7 +76,7 @@ def run(quick=False, *, workdir=None, workers=None):
                   "pe_limit_5pct": np.nan if p5 is None else p5,
                   "three_d_pe0_raw": tab.reference["three_d_pe0"],
                   "axisymmetric_pe0": tab.reference["axisymmetric_pe0"],
-                  "fem_provenance": C.to_json(tab.provenance)}
+                  "fem_provenance": dumps(tab.provenance)}
     i01 = int(np.argmin(abs(pe - 0.01)))
     dev_small = float(abs(cor[i01] - fa.conductance_ratio_small_peclet(pe[i01])))
     axi_dev = float(abs(axi.conductance_ratio - 1.0))
@@ -101,9 +104,10 @@ def run(quick=False, *, workdir=None, workers=None):
         C.finding("pe_5pct", "Winkler conductance within 5 % up to Pe", p5 if p5 else np.nan,
                   digits=3, headline=True, source=f"data/{NAME}_table.nc: attrs pe_limit_5pct"),
         C.finding("vbar_max_single_site", "1D local model (1 %) holds for single-site contacts "
-                  "at dx = 2 µm up to v̄", vbar_limit(p1, 1e-6, 2e-6) if p1 else np.nan,
+                  "at dx = 2 µm up to v̄", vbar_limit(p1, 1e-6, paper.DX) if p1 else np.nan,
                   detail=f"κ = {KAPPA:g} m²/s, τ0 = {TAU0:g} s: v̄ ≤ 4 κ τ0 Pe_1%/dx²; for a "
-                         f"contact of 10 sites ≤ {vbar_limit(p1, 10e-6, 2e-6) if p1 else np.nan:.3g}",
+                         "contact of 10 sites ≤ "
+                         f"{vbar_limit(p1, 10e-6, paper.DX) if p1 else np.nan:.3g}",
                   digits=3, headline=True),
     ]
     rows = []
@@ -131,8 +135,8 @@ def run(quick=False, *, workdir=None, workers=None):
         f"holds within 1 % up to Pe = v0 a/(2κ) = {p1:.3g} and within 5 % up to {p5:.3g}; "
         "beyond, a moving contact conducts more heat than the chain's 2 λ* dx per site and the "
         "1D temperatures are too high. For κ = 1e-7 m²/s, τ0 = 10 ms, dx = 2 µm this bounds "
-        f"single-site contacts to v̄ ≲ {vbar_limit(p1, 1e-6, 2e-6):.3g} and ten-site contacts "
-        f"to v̄ ≲ {vbar_limit(p1, 10e-6, 2e-6):.3g}; the bound scales as 1/(a dx), so finer "
+        f"single-site contacts to v̄ ≲ {vbar_limit(p1, 1e-6, paper.DX):.3g} and ten-site contacts "
+        f"to v̄ ≲ {vbar_limit(p1, 10e-6, paper.DX):.3g}; the bound scales as 1/(a dx), so finer "
         "discretisation raises it for single sites but not for a given physical contact size. "
         "The paper's upper v̄ = 10 is therefore near the edge of validity for multi-site "
         "contacts (for this κ).")

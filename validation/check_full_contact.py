@@ -24,12 +24,15 @@ import warnings
 
 import numpy as np
 
-from validation import _common as C
-from validation.fig5_mean_temperature import LAMBDA_STAR, fbar_for
+from mdrflash import paper
+from mdrflash.sweep import log_grid
+
+from . import _common as C
+from .fig5_mean_temperature import LAMBDA_STAR, fbar_for
 
 NAME = "check_full_contact"
 HURST = {True: (-1.0, 0.0, 0.7, 2.0), False: (-1.0, -0.5, 0.0, 0.5, 0.7, 1.0, 2.0, 3.0)}
-VBAR = {True: (0.01, 0.1, 1.0, 10.0, 100.0), False: C.log_grid(0.01, 1000.0, 11)}
+VBAR = {True: (0.01, 0.1, 1.0, 10.0, 100.0), False: log_grid(0.01, 1000.0, 11)}
 REALISATIONS = {True: 3, False: 20}
 ABS_ROUND = 1e-12  # [K] rounding of temperatures stored near T0 = 300 K (ε·T0 = 7e-14 K/site)
 
@@ -37,7 +40,7 @@ ABS_ROUND = 1e-12  # [K] rounding of temperatures stored near T0 = 300 K (ε·T0
 def _solve(z, mat, vb, fb, isothermal, power):
     import mdrflash
     try:
-        return mdrflash.slide(z, C.PAPER["dx"], mat, vbar=vb, Fbar=fb, isothermal=isothermal,
+        return mdrflash.slide(z, paper.DX, mat, vbar=vb, Fbar=fb, isothermal=isothermal,
                               power=power, strict=False)
     except ArithmeticError:  # solver bug (reported); counted as failed
         return None
@@ -48,11 +51,10 @@ def run(quick=False, *, workdir=None, workers=None):
 
     from mdrflash import analytic
     t0 = time.perf_counter()
-    P = C.PAPER
-    T0, U = P["T0"], P["activation"]
+    T0, U = paper.T0, paper.ACTIVATION
     fb, _ = fbar_for(quick)
-    mat = C.material(LAMBDA_STAR)
-    k = mat.stiffness(P["dx"])
+    mat = paper.material(LAMBDA_STAR)
+    k = mat.stiffness(paper.DX)
     tau0 = mat.relaxation_time
     Hs, vbs, R = HURST[quick], VBAR[quick], REALISATIONS[quick]
     shape = (len(Hs), len(vbs), R)
@@ -63,12 +65,12 @@ def run(quick=False, *, workdir=None, workers=None):
              "th_paper_full", "th_diss_full")
     A = {n: np.full(shape, np.nan) for n in names}
     for i, H in enumerate(Hs):
-        Z = C.profiles(H, R)
+        Z = paper.profiles(H, R)
         for j, vb in enumerate(vbs):
-            v0 = vb * P["dx"] / tau0
+            v0 = vb * paper.DX / tau0
             for r, z in enumerate(Z):
-                g = float(np.sqrt(np.mean(((np.roll(z, -1) - z) / P["dx"]) ** 2)))
-                B = analytic.full_contact_B(k, tau0, v0, g, LAMBDA_STAR, P["dx"], T0)
+                g = float(np.sqrt(np.mean(((np.roll(z, -1) - z) / paper.DX) ** 2)))
+                B = analytic.full_contact_B(k, tau0, v0, g, LAMBDA_STAR, paper.DX, T0)
                 eq55 = B * T0
                 try:
                     th_e = analytic.theta_exact(B, U)
@@ -87,7 +89,7 @@ def run(quick=False, *, workdir=None, workers=None):
                 A["iso_diss_absdev"][i, j, r] = abs(idd.dT_mean - eq55)
                 A["flash_paper_ratio"][i, j, r] = ip.dT_flash / eq55
                 A["flash_diss_ratio"][i, j, r] = idd.dT_flash / eq55
-                s2 = ((z - np.roll(z, -1)) / P["dx"]) ** 2
+                s2 = ((z - np.roll(z, -1)) / paper.DX) ** 2
                 A["flash_diss_identity"][i, j, r] = idd.dT_flash / (eq55 * s2.max() / g ** 2)
                 for key, power in (("paper", "paper"), ("diss", "dissipated")):
                     th = _solve(z, mat, vb, fb, False, power)
@@ -168,9 +170,9 @@ def run(quick=False, *, workdir=None, workers=None):
                   float(np.nanmean(np.where(~full, A["th_paper_failed"], np.nan))), digits=3),
     ]
     # a representative full-contact chain state (H = 0.7, v̄ = 1, thermal, paper power)
-    z = C.profiles(0.7, 1)[0]
+    z = paper.profiles(0.7, 1)[0]
     st = _solve(z, mat, 1.0, fb, False, "paper")
-    states = {"full_contact_H0.7_v1": C.chain_state(z, P["dx"], st, hurst=0.7, vbar=1.0, Fbar=fb,
+    states = {"full_contact_H0.7_v1": C.chain_state(z, paper.DX, st, hurst=0.7, vbar=1.0, Fbar=fb,
                                                       lambda_star=LAMBDA_STAR, power="paper",
                                                       realisation=0)} if st is not None else {}
     rows = []

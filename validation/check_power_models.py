@@ -21,7 +21,10 @@ import time
 
 import numpy as np
 
-from validation import _common as C
+from mdrflash import paper
+from mdrflash.sweep import log_grid
+
+from . import _common as C
 
 NAME = "check_power_models"
 HURST = 0.7
@@ -33,25 +36,25 @@ EPS = float(np.finfo(float).eps)
 
 
 def configs(quick):
-    grid = C.log_grid(0.01, 10.0, N_GRID[quick])
+    grid = log_grid(0.01, 10.0, N_GRID[quick])
     R = REALISATIONS[quick]
-    return {"thermal": C.sweep_config("power_models", (HURST,), grid, FBARS, R,
+    return {"thermal": paper.sweep_config("power_models", (HURST,), grid, FBARS, R,
                                       power=("paper", "dissipated")),
-            "isothermal": C.sweep_config("power_models_isothermal", (HURST,), grid, FBARS, R,
+            "isothermal": paper.sweep_config("power_models_isothermal", (HURST,), grid, FBARS, R,
                                          power=("paper", "dissipated"), isothermal=True)}
 
 
 def run(quick=False, *, workdir=None, workers=None):
     import xarray as xr
 
-    from validation import fig5_mean_temperature as F5
+    from . import fig5_mean_temperature as F5
     t0 = time.perf_counter()
-    T0 = C.PAPER["T0"]
+    T0 = paper.T0
     cfgs = configs(quick)
     sw = {k: C.sweep(c, workdir=workdir, workers=workers).isel(hurst=0) for k, c in cfgs.items()}
     out = {}
     for key, ds in sw.items():
-        ok = C.valid(ds)
+        ok = C.usable(ds)
         out[f"{key}_flash"] = (ds["dT_flash"] / T0).where(ok).mean("realisation")
         out[f"{key}_mean_shift"] = (ds["dT_mean"] / T0).where(ok).mean("realisation")
         er = ds["energy_residual"].where(ok)
@@ -61,14 +64,14 @@ def run(quick=False, *, workdir=None, workers=None):
         out[f"{key}_failed_fraction"] = C.failed(ds).mean("realisation")
         out[f"{key}_contact_fraction"] = ds["contact_fraction"].where(ok).mean("realisation")
     data = xr.Dataset(out)
-    data.attrs = {"hurst": HURST, "lambda_star": C.LAMBDA_STAR, "T0": T0}
+    data.attrs = {"hurst": HURST, "lambda_star": paper.LAMBDA_STAR, "T0": T0}
     # full contact: Fig. 5's sweeps (both models, thermal and isothermal)
     worst, worst_all, n_full = 0.0, 0.0, 0
     for key, c in F5.configs(quick).items():
         ds = C.sweep(c, workdir=workdir, workers=workers).isel(Fbar=0)
-        full = (ds["contact_fraction"] == 1.0) & C.valid(ds)
+        full = (ds["contact_fraction"] == 1.0) & C.usable(ds)
         # conditioning of Σ f_i s_i and Σ p_i: elastic terms ~ z0/(v̄ dx g) times the viscous ones
-        kappa = ds["indentation"] / (ds["vbar"] * C.PAPER["dx"] * ds["rms_slope"])
+        kappa = ds["indentation"] / (ds["vbar"] * paper.DX * ds["rms_slope"])
         er = abs(ds["energy_residual"]).where(full)
         worst = max(worst, float(er.where(kappa <= KAPPA_MAX).max()))
         worst_all = max(worst_all, float((er / (1e-10 + 1e3 * EPS * kappa)).max()))
@@ -82,7 +85,7 @@ def run(quick=False, *, workdir=None, workers=None):
                f"{worst_all:.3g} of the rounding bound)", digits=3,
         source="sweeps/fig5_*.nc: energy_residual")]
     th = sw["thermal"]
-    okt = C.valid(th)
+    okt = C.usable(th)
     res_p = th["energy_residual"].sel(power="paper").where(okt.sel(power="paper"))
     res_d = th["energy_residual"].sel(power="dissipated").where(okt.sel(power="dissipated"))
     dmin = float(res_d.min())
@@ -127,7 +130,7 @@ def run(quick=False, *, workdir=None, workers=None):
                          float(s["thermal_failed_fraction"].sel(power="paper")),
                          float(s["thermal_failed_fraction"].sel(power="dissipated"))])
     tab = C.table("Flash temperatures and energy residuals of the two power models (H = 0.7, "
-                  "means over valid realisations)",
+                  "means over usable realisations)",
                   ["vbar", "Fbar", "flash_paper", "flash_dissipated", "flash_paper_isothermal",
                    "flash_dissipated_isothermal", "energy_residual_paper",
                    "energy_residual_dissipated", "failed_paper", "failed_dissipated"], rows)

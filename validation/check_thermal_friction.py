@@ -3,7 +3,7 @@ flash heating lowers μ.
 
 Each realisation is solved twice at the same (v̄, F̄): isothermal (η = η0 everywhere) and
 thermal (every site's viscosity at its own temperature, paper power, λ* = 1e-6 W/(m K)). The
-relative change ``μ_thermal/μ_isothermal − 1`` is averaged over the realisations valid in
+relative change ``μ_thermal/μ_isothermal − 1`` is averaged over the realisations usable in
 both (paired, so the profile-to-profile scatter cancels). Over the H = 0.7 map of Figs. 4/6
 and at the headline point v̄ = 10, F̄ = 5 (own small sweep, same realisations).
 """
@@ -12,8 +12,10 @@ import time
 
 import numpy as np
 
-from validation import _common as C
-from validation.fig4_friction_map import HURST, map_config
+from mdrflash import paper
+
+from . import _common as C
+from .fig4_friction_map import HURST, map_config
 
 NAME = "check_thermal_friction"
 POINT = (10.0, 5.0)  # headline (v̄, F̄)
@@ -25,20 +27,20 @@ def point_configs(quick):
     R = REALISATIONS[quick]
     v = (0.1, 1.0, 10.0)
     f = (0.5, 5.0, 50.0)
-    return {"thermal": C.sweep_config("friction_points", (HURST,), v, f, R),
-            "isothermal": C.sweep_config("friction_points_isothermal", (HURST,), v, f, R,
+    return {"thermal": paper.sweep_config("friction_points", (HURST,), v, f, R),
+            "isothermal": paper.sweep_config("friction_points_isothermal", (HURST,), v, f, R,
                                          isothermal=True)}
 
 
 def compare(th, iso):
     """Paired relative change of μ and of ΔT_flash (thermal vs isothermal) per point."""
     import xarray as xr
-    ok = C.valid(th) & C.valid(iso)
+    ok = C.usable(th) & C.usable(iso)
     dmu, dmu_se, n = C.paired_ratio(th["mu"], iso["mu"], ok)
     dfl, _, _ = C.paired_ratio(th["dT_flash"], iso["dT_flash"], ok)
     return xr.Dataset({"mu_change": dmu - 1, "mu_change_se": dmu_se, "n_paired": n,
                        "flash_change": dfl - 1,
-                       "iso_flash": (iso["dT_flash"] / C.PAPER["T0"]).where(ok).mean("realisation"),
+                       "iso_flash": (iso["dT_flash"] / paper.T0).where(ok).mean("realisation"),
                        "iso_mu": iso["mu"].where(ok).mean("realisation"),
                        "thermal_mu": th["mu"].where(ok).mean("realisation"),
                        "failed_fraction": C.failed(th).mean("realisation")})
@@ -80,7 +82,7 @@ def run(quick=False, *, workdir=None, workers=None):
         C.finding("mu_drop_headline", f"μ drop from flash heating at v̄ = {POINT[0]:g}, "
                   f"F̄ = {POINT[1]:g} (H = 0.7)", -100 * float(p["mu_change"]), unit="%",
                   detail=f"± {100 * float(p['mu_change_se']):.2g} % (standard error), paired over "
-                         f"{int(p['n_paired'])} of {R} realisations valid in both solves; "
+                         f"{int(p['n_paired'])} of {R} realisations usable in both solves; "
                          f"μ_iso = {float(p['iso_mu']):.4g}, μ_thermal = "
                          f"{float(p['thermal_mu']):.4g}; ΔT_flash lowered by "
                          f"{-100 * float(p['flash_change']):.3g} %", digits=3, headline=True,
@@ -109,7 +111,7 @@ def run(quick=False, *, workdir=None, workers=None):
                    "thermal_failed_fraction"], rows)
     summary = (
         f"The thermal coupling lowers μ by {-100 * float(p['mu_change']):.3g} % at v̄ = "
-        f"{POINT[0]:g}, F̄ = {POINT[1]:g} (H = 0.7, λ* = {C.LAMBDA_STAR:g} W/(m K)); below "
+        f"{POINT[0]:g}, F̄ = {POINT[1]:g} (H = 0.7, λ* = {paper.LAMBDA_STAR:g} W/(m K)); below "
         f"ΔT_flash/T0 = {WEAK:g} it stays below 0.1 % (checked). The comparison pairs each "
         "realisation's thermal and isothermal solves; thermal solves without a state near the "
         "target are left out and counted, so at the hottest points the drop is that of the "

@@ -17,7 +17,11 @@ import time
 
 import numpy as np
 
-from validation import _common as C
+from mdrflash import paper
+from mdrflash.status import USABLE_FORCE_RTOL
+from mdrflash.sweep import log_grid
+
+from . import _common as C
 
 NAME = "fig5_mean_temperature"
 LAMBDA_STAR = 1e-4
@@ -33,12 +37,12 @@ def fbar_for(quick):
     """F̄ of the sweeps: ≥ 1.2 × the largest full-contact minimum force (Eq. 46) at the lowest
     v̄ over every H and realisation, and ≥ FBAR_MIN; rounded up to two digits."""
     from mdrflash import analytic
-    k = C.stiffness()
+    k = paper.stiffness()
     vmin = VBAR[quick][0]
     need = 0.0
     for H in HURST[quick]:
-        for z in C.profiles(H, REALISATIONS[quick]):
-            need = max(need, analytic.full_contact_min_force(z, k, vmin) / (k * C.PAPER["rms_height"]))
+        for z in paper.profiles(H, REALISATIONS[quick]):
+            need = max(need, analytic.full_contact_min_force(z, k, vmin) / (k * paper.RMS_HEIGHT))
     fb = max(FBAR_MIN, 1.2 * need)
     mag = 10 ** math.floor(math.log10(fb) - 1)
     return float(math.ceil(fb / mag) * mag), float(need)
@@ -47,13 +51,13 @@ def fbar_for(quick):
 def configs(quick):
     """The three sweeps (thermal paper, isothermal paper, thermal dissipated)."""
     fb, _ = fbar_for(quick)
-    grid = C.log_grid(*VBAR[quick])
+    grid = log_grid(*VBAR[quick])
     R = REALISATIONS[quick]
     kw = dict(lambda_star=LAMBDA_STAR)
-    return {"thermal": C.sweep_config("fig5_thermal", HURST[quick], grid, (fb,), R, **kw),
-            "isothermal": C.sweep_config("fig5_isothermal", HURST[quick], grid, (fb,), R,
+    return {"thermal": paper.sweep_config("fig5_thermal", HURST[quick], grid, (fb,), R, **kw),
+            "isothermal": paper.sweep_config("fig5_isothermal", HURST[quick], grid, (fb,), R,
                                          isothermal=True, **kw),
-            "dissipated": C.sweep_config("fig5_dissipated", HURST[quick], grid, (fb,), R,
+            "dissipated": paper.sweep_config("fig5_dissipated", HURST[quick], grid, (fb,), R,
                                          power="dissipated", **kw)}
 
 
@@ -62,19 +66,18 @@ def estimates(ds):
     import xarray as xr
 
     from mdrflash import analytic
-    P = C.PAPER
-    mat = C.material(LAMBDA_STAR)
-    k = mat.stiffness(P["dx"])
+    mat = paper.material(LAMBDA_STAR)
+    k = mat.stiffness(paper.DX)
     tau0 = mat.relaxation_time
-    v0 = ds["vbar"] * P["dx"] / tau0
+    v0 = ds["vbar"] * paper.DX / tau0
     B = xr.apply_ufunc(np.vectorize(lambda v, g: analytic.full_contact_B(
-        k, tau0, v, g, LAMBDA_STAR, P["dx"], P["T0"])), v0, ds["rms_slope"])
+        k, tau0, v, g, LAMBDA_STAR, paper.DX, paper.T0)), v0, ds["rms_slope"])
     Bm = B.mean("realisation")
-    lin = xr.apply_ufunc(np.vectorize(lambda b: analytic.theta_linearised(b, P["activation"])), Bm)
+    lin = xr.apply_ufunc(np.vectorize(lambda b: analytic.theta_linearised(b, paper.ACTIVATION)), Bm)
 
     def exact(b):
         try:
-            return analytic.theta_exact(b, P["activation"])
+            return analytic.theta_exact(b, paper.ACTIVATION)
         except Exception:  # no root below θ = 100 (far outside full contact): not plotted
             return np.nan
     ex = xr.apply_ufunc(np.vectorize(exact), Bm)
@@ -94,21 +97,20 @@ def run(quick=False, *, workdir=None, workers=None):
 
     from mdrflash import analytic
     t0 = time.perf_counter()
-    P = C.PAPER
-    T0 = P["T0"]
+    T0 = paper.T0
     cfgs = configs(quick)
     fb, need = fbar_for(quick)
     sw = {key: C.sweep(c, workdir=workdir, workers=workers).isel(Fbar=0) for key, c in cfgs.items()}
     B, Bm, lin, ex = estimates(sw["isothermal"])
     out = {"B": Bm, "theta_linearised": lin, "theta_exact": ex}
     for key, ds in sw.items():
-        ok = C.valid(ds)
+        ok = C.usable(ds)
         st = C.point_stats(ds)
         out[f"{key}_dT_mean"] = (ds["dT_mean"] / T0).where(ok).mean("realisation")
         out[f"{key}_dT_mean_std"] = (ds["dT_mean"] / T0).where(ok).std("realisation", ddof=1)
         out[f"{key}_contact_fraction"] = ds["contact_fraction"].where(ok).mean("realisation")
-        out[f"{key}_full_contact"] = ((ds["contact_fraction"] == 1.0) | ~ok).all("realisation") & (st["n_valid"] > 0)
-        out[f"{key}_n_valid"] = st["n_valid"]
+        out[f"{key}_full_contact"] = ((ds["contact_fraction"] == 1.0) | ~ok).all("realisation") & (st["n_usable"] > 0)
+        out[f"{key}_n_usable"] = st["n_usable"]
         out[f"{key}_failed_fraction"] = st["failed_fraction"]
     iso = sw["isothermal"]
     full_iso = iso["contact_fraction"] == 1.0
@@ -117,34 +119,34 @@ def run(quick=False, *, workdir=None, workers=None):
     out["isothermal_over_eq55_maxdev_full"] = abs(ratio55 - 1).where(full_iso).max("realisation")
     out["isothermal_minus_eq55_maxabs_full"] = abs(iso["dT_mean"] - B * T0).where(full_iso).max("realisation")
     th = sw["thermal"]
-    out["thermal_over_eq56_exact"] = ((th["dT_mean"] / T0).where(C.valid(th)) / ex).mean("realisation")
+    out["thermal_over_eq56_exact"] = ((th["dT_mean"] / T0).where(C.usable(th)) / ex).mean("realisation")
     # analytic full-contact criterion (uniform τ0) against the isothermal solves
-    k = C.stiffness()
-    FN = fb * k * P["rms_height"]
+    k = paper.stiffness()
+    FN = fb * k * paper.RMS_HEIGHT
     pred = np.zeros(iso["contact_fraction"].shape, dtype=bool)
     for i, H in enumerate(iso["hurst"].values):
-        Z = C.profiles(float(H), iso.sizes["realisation"])
+        Z = paper.profiles(float(H), iso.sizes["realisation"])
         for j, v in enumerate(iso["vbar"].values):
             pred[i, j] = [FN >= analytic.full_contact_min_force(z, k, float(v)) for z in Z]
     agree = pred == full_iso.values
     out["predicted_full_contact_fraction"] = (("hurst", "vbar"), pred.mean(axis=-1))
     data = xr.Dataset(out)
     data.attrs = {"Fbar": fb, "lambda_star": LAMBDA_STAR, "T0": T0,
-                  "Lambda": analytic.thermal_group(P["shear_modulus"], P["rms_height"],
-                                                   LAMBDA_STAR, P["viscosity"] / P["shear_modulus"], T0),
+                  "Lambda": analytic.thermal_group(paper.SHEAR_MODULUS, paper.RMS_HEIGHT,
+                                                   LAMBDA_STAR, paper.VISCOSITY / paper.SHEAR_MODULUS, T0),
                   "sweeps": ", ".join(c.name for c in cfgs.values())}
     # ---- slopes
     n_boot = 200 if quick else 1000
     x = th["vbar"].values
     rows, fits = [], {}
     for i, H in enumerate(th["hurst"].values):
-        fc = data["thermal_full_contact"].isel(hurst=i).values & (data["thermal_n_valid"].isel(hurst=i).values >= 0.9 * th.sizes["realisation"])
+        fc = data["thermal_full_contact"].isel(hurst=i).values & (data["thermal_n_usable"].isel(hurst=i).values >= 0.9 * th.sizes["realisation"])
         xs_full = x[fc]
         # contiguous full-contact range from the lowest v̄
         if fc[0]:
             last = np.argmin(fc) - 1 if not fc.all() else len(fc) - 1
             xs_full = x[: last + 1]
-        y = (th["dT_mean"] / T0).where(C.valid(th)).isel(hurst=i).values
+        y = (th["dT_mean"] / T0).where(C.usable(th)).isel(hurst=i).values
         f_full = _fit(x, y, xs_full, n_boot)
         f_ex = _fit(x, data["theta_exact"].isel(hurst=i).values, xs_full, 0)
         part = data["isothermal_contact_fraction"].isel(hurst=i).values < 0.99
@@ -152,7 +154,7 @@ def run(quick=False, *, workdir=None, workers=None):
         f_part = _fit(x, (iso["dT_mean"] / T0).isel(hurst=i).values, xs_part, n_boot)
         dis = sw["dissipated"]
         part_d = data["dissipated_contact_fraction"].isel(hurst=i).values < 0.99
-        f_part_d = _fit(x, (dis["dT_mean"] / T0).where(C.valid(dis)).isel(hurst=i).values,
+        f_part_d = _fit(x, (dis["dT_mean"] / T0).where(C.usable(dis)).isel(hurst=i).values,
                         x[part_d], n_boot)
         crossover = float(x[fc.argmin()]) if not fc.all() else np.nan
         fail_part = float(data["thermal_failed_fraction"].isel(hurst=i).values[part].mean()) if part.any() else np.nan
@@ -224,7 +226,7 @@ def run(quick=False, *, workdir=None, workers=None):
         C.finding("thermal_failed_partial", "thermal (paper power) excluded fraction in partial "
                   "contact at this force", float(np.nanmean(part_fail)), digits=3,
                   detail="no self-consistent state within "
-                         f"{100 * C.JUMP_RTOL:g} % of the target force: the reversible elastic "
+                         f"{100 * USABLE_FORCE_RTOL:g} % of the target force: the reversible elastic "
                          "power (∝ z0, large at this force) cools unloading sites, so a grazing "
                          "site is hotter free than in contact and has no consistent state; the "
                          "dissipated model (all p ≥ 0) converges there", headline=False),

@@ -1,7 +1,7 @@
 """Fig. 6: flash temperature ΔT_flash/T0 over v̄ × F̄ at H = 0.7 (200 realisations).
 
 Same map sweep as Fig. 4 (thermal, paper power model, λ* = 1e-6 W/(m K), Λ ≈ 0.33). The
-flash temperature is the hottest site of a realisation; shown is its mean over the valid
+flash temperature is the hottest site of a realisation; shown is its mean over the usable
 realisations. The paper reports "a rise of up to 5 %" at H = 0.7. Also: three representative
 chain states (profile, deflection, site temperature) written for ParaView.
 """
@@ -10,8 +10,11 @@ import time
 
 import numpy as np
 
-from validation import _common as C
-from validation.fig4_friction_map import HURST, map_config
+from mdrflash import paper
+from mdrflash.status import USABLE_FORCE_RTOL
+
+from . import _common as C
+from .fig4_friction_map import HURST, map_config
 
 NAME = "fig6_flash_map"
 #: (label, v̄, F̄) of the chain states shown and exported
@@ -25,8 +28,8 @@ def run(quick=False, *, workdir=None, workers=None):
     t0 = time.perf_counter()
     cfg = map_config(quick)
     ds = C.sweep(cfg, workdir=workdir, workers=workers).isel(hurst=0)
-    T0 = C.PAPER["T0"]
-    ok = C.valid(ds)
+    T0 = paper.T0
+    ok = C.usable(ds)
     flash = ds["dT_flash"] / T0
     data = C.point_stats(ds).assign(
         flash_mean=flash.where(ok).mean("realisation"),
@@ -34,22 +37,22 @@ def run(quick=False, *, workdir=None, workers=None):
         flash_max=flash.where(ok).max("realisation"),
         mean_shift_mean=(ds["dT_mean"] / T0).where(ok).mean("realisation"),
         contact_fraction_mean=ds["contact_fraction"].where(ok).mean("realisation"))
-    data["flash_mean"].attrs = {"units": "1", "long_name": "mean over valid realisations of "
+    data["flash_mean"].attrs = {"units": "1", "long_name": "mean over usable realisations of "
                                 "max_i(T_i - T0)/T0"}
     data.attrs = {"hurst": HURST, "sweep": cfg.name, "sweep_config_hash": cfg.config_hash(),
-                  "lambda_star": C.LAMBDA_STAR, "T0": T0}
+                  "lambda_star": paper.LAMBDA_STAR, "T0": T0}
     fm = data["flash_mean"]
     imax = np.unravel_index(int(np.nanargmax(fm.values)), fm.shape)
     where = {d: float(fm[d].values[i]) for d, i in zip(fm.dims, imax)}
     checks = []
     # the mean flash temperature rises with velocity and with load at every point (paired)
-    from validation.fig4_friction_map import monotone_steps
+    from .fig4_friction_map import monotone_steps
     _, worst_v, n_v = monotone_steps(flash.transpose("Fbar", "vbar", "realisation"),
                                      ok.transpose("Fbar", "vbar", "realisation"), "vbar")
     checks.append(C.check(
         "flash_increases_with_vbar", "ΔT_flash rises with v̄ at every F̄ (smallest paired step "
         "ratio)", worst_v, 1.0, worst_v > 1.0, criterion="min ratio > tol",
-        detail=f"power ∝ velocity; worst of {n_v} steps, realisations valid at both points",
+        detail=f"power ∝ velocity; worst of {n_v} steps, realisations usable at both points",
         source=f"sweeps/{cfg.name}.nc: dT_flash"))
     _, worst_f, n_f = monotone_steps(flash.transpose("vbar", "Fbar", "realisation"),
                                      ok.transpose("vbar", "Fbar", "realisation"), "Fbar")
@@ -60,7 +63,7 @@ def run(quick=False, *, workdir=None, workers=None):
         source=f"sweeps/{cfg.name}.nc: dT_flash"))
     hot = data["flash_mean"] >= 0.01
     R = ds.sizes["realisation"]
-    nval_at = int(data["n_valid"].sel(vbar=where["vbar"], Fbar=where["Fbar"]))
+    nval_at = int(data["n_usable"].sel(vbar=where["vbar"], Fbar=where["Fbar"]))
     reliable = fm.where(data["failed_fraction"] <= 0.1)
     jr = np.unravel_index(int(np.nanargmax(reliable.values)), fm.shape)
     wr = {d: float(fm[d].values[i]) for d, i in zip(fm.dims, jr)}
@@ -83,36 +86,36 @@ def run(quick=False, *, workdir=None, workers=None):
                   float(data["failed_fraction"].where(~hot).mean()), digits=3,
                   source=f"data/{NAME}_map.nc: failed_fraction"),
         C.finding("all_failed_points", "map points where every realisation is excluded",
-                  int((data["n_valid"] == 0).sum()), digits=3),
+                  int((data["n_usable"] == 0).sum()), digits=3),
     ]
     rows = [[float(v), float(f), float(data["flash_mean"].sel(vbar=v, Fbar=f)),
              float(data["flash_std"].sel(vbar=v, Fbar=f)),
              float(data["mean_shift_mean"].sel(vbar=v, Fbar=f)),
-             int(data["n_valid"].sel(vbar=v, Fbar=f)),
+             int(data["n_usable"].sel(vbar=v, Fbar=f)),
              float(data["failed_fraction"].sel(vbar=v, Fbar=f))]
             for v in data["vbar"].values for f in data["Fbar"].values]
-    tables = {"map": C.table("ΔT_flash/T0 at H = 0.7 (mean over valid realisations)",
+    tables = {"map": C.table("ΔT_flash/T0 at H = 0.7 (mean over usable realisations)",
                              ["vbar", "Fbar", "flash_over_T0", "std", "mean_shift_over_T0",
-                              "n_valid", "failed_fraction"], rows)}
+                              "n_usable", "failed_fraction"], rows)}
     # representative chain states: the first realisation of the map that converged there
-    Z = C.profiles(HURST, 8)
-    mat = C.material()
+    Z = paper.profiles(HURST, 8)
+    mat = paper.material()
     states = {}
     for label, vb, fb in STATES:
         for k, z in enumerate(Z):
-            r = mdrflash.slide(z, C.PAPER["dx"], mat, vbar=vb, Fbar=fb, isothermal=False,
+            r = mdrflash.slide(z, paper.DX, mat, vbar=vb, Fbar=fb, isothermal=False,
                                strict=False)
             if r.converged:
                 break
-        states[label] = C.chain_state(z, C.PAPER["dx"], r, hurst=HURST, vbar=vb, Fbar=fb,
-                                      lambda_star=C.LAMBDA_STAR, power="paper", realisation=k)
+        states[label] = C.chain_state(z, paper.DX, r, hurst=HURST, vbar=vb, Fbar=fb,
+                                      lambda_star=paper.LAMBDA_STAR, power="paper", realisation=k)
     summary = (
         "Mean flash temperature ΔT_flash/T0 over v̄ × F̄ at H = 0.7 (same sweep as Fig. 4). "
         f"The largest mean is {np.nanmax(fm.values):.3g} at v̄ = {where['vbar']:g}, "
         f"F̄ = {where['Fbar']:g} (the paper: up to 5 %). Where heating is strong (v̄ ≳ 3, "
         "F̄ ≳ 5) many thermal solves have no self-consistent state at the target force (a "
         "grazing site's status flips with its own temperature) and the nearest state is far "
-        f"off target (> {100 * C.JUMP_RTOL:g} %); these are excluded and counted (right panel), "
+        f"off target (> {100 * USABLE_FORCE_RTOL:g} %); these are excluded and counted (right panel), "
         "and the mean of the rest is biased there (the hottest realisations are excluded most). With the "
         "paper power model the hottest site is often a loaded site whose power includes the "
         "reversible elastic part f·Δw/dt, not only the damper's dissipation (see the power-model "
@@ -120,7 +123,7 @@ def run(quick=False, *, workdir=None, workers=None):
     return C.finish({"name": NAME, "title": "Fig. 6 — flash temperature map", "quick": quick,
                      "summary": summary,
                      "parameters": {"hurst": HURST, "sweep": cfg.to_dict(),
-                                    "lambda_star": C.LAMBDA_STAR, "states": STATES},
+                                    "lambda_star": paper.LAMBDA_STAR, "states": STATES},
                      "checks": checks, "findings": findings, "tables": tables,
                      "data": {"map": data}, "states": states}, t0)
 
@@ -135,7 +138,7 @@ def plot(result, outdir):
     pc = axs[0].pcolormesh(v, f, z, shading="nearest", norm=LogNorm(np.nanmin(z), np.nanmax(z)),
                            cmap="inferno")
     fig.colorbar(pc, ax=axs[0], label="ΔT_flash/T0")
-    allbad = d["n_valid"].transpose("Fbar", "vbar").values == 0
+    allbad = d["n_usable"].transpose("Fbar", "vbar").values == 0
     for i, j in zip(*np.nonzero(allbad)):
         axs[0].text(v[j], f[i], "×", ha="center", va="center", color="tab:cyan", fontsize=9)
     levels = [lv for lv in (1e-4, 1e-3, 1e-2, 0.03, 0.05) if np.nanmin(z) < lv < np.nanmax(z)]
@@ -179,7 +182,7 @@ def plot(result, outdir):
 
 
 def result_T0(result):
-    return C.PAPER["T0"]
+    return paper.T0
 
 
 def main(argv=None):

@@ -3,7 +3,7 @@ for H from −1 to 3.
 
 Two sweeps (the paper's cuts, thermal, paper power model, λ* = 1e-6 W/(m K)): ``Fbar_cut``
 (v̄ = 0.1, F̄ from 0.5 to 50) and ``vbar_cut`` (F̄ = 0.5, v̄ from 0.01 to 10), each over
-H ∈ [−1, 3]. Means over the valid realisations, failures counted per point. The fits of
+H ∈ [−1, 3]. Means over the usable realisations, failures counted per point. The fits of
 these curves (Eq. 57) are Fig. 8.
 """
 
@@ -11,33 +11,31 @@ import time
 
 import numpy as np
 
-from validation import _common as C
-from validation.fig4_friction_map import monotone_steps
+from mdrflash import paper
+from mdrflash.status import USABLE_FORCE_RTOL
+
+from . import _common as C
+from .fig4_friction_map import monotone_steps
 
 NAME = "fig7_cuts"
-HURST = {True: (-1.0, 0.0, 0.5, 1.0, 2.0, 3.0), False: C.lin_grid(-1.0, 3.0, 9)}
-N_GRID = {True: 6, False: 16}
-REALISATIONS = {True: 12, False: 200}
-VBAR_FIXED = 0.1   # the paper's force sweeps
-FBAR_FIXED = 0.5   # the paper's velocity sweeps
-VBAR_RANGE = (0.01, 10.0)
-FBAR_RANGE = (0.5, 50.0)
+VBAR_FIXED = paper.VBAR_CUT   # the paper's force sweeps
+FBAR_FIXED = paper.FBAR_CUT   # the paper's velocity sweeps
 
 
 def configs(quick):
-    """``{"vbar_cut": SweepConfig, "Fbar_cut": SweepConfig}`` (same as mdrflash.sweep.paper_sweeps
-    at full scale)."""
-    n, R, H = N_GRID[quick], REALISATIONS[quick], HURST[quick]
-    return {"vbar_cut": C.sweep_config("vbar_cut", H, C.log_grid(*VBAR_RANGE, n), (FBAR_FIXED,), R),
-            "Fbar_cut": C.sweep_config("Fbar_cut", H, (VBAR_FIXED,), C.log_grid(*FBAR_RANGE, n), R)}
+    """``{"vbar_cut": SweepConfig, "Fbar_cut": SweepConfig}``
+    (:func:`mdrflash.paper.cut_sweeps`; at full scale those of
+    :func:`mdrflash.paper.paper_sweeps`)."""
+    cuts = paper.cut_sweeps(**(paper.QUICK_CUTS if quick else {}))
+    return {c.name: c for c in cuts}
 
 
 def cut_data(ds, along):
     """Per-point means of the cut (dims hurst × along)."""
     other = "Fbar" if along == "vbar" else "vbar"
     ds = ds.isel({other: 0})
-    ok = C.valid(ds)
-    T0 = C.PAPER["T0"]
+    ok = C.usable(ds)
+    T0 = paper.T0
     flash = ds["dT_flash"] / T0
     return C.point_stats(ds).assign(
         contact_fraction_mean=ds["contact_fraction"].where(ok).mean("realisation"),
@@ -52,10 +50,10 @@ def run(quick=False, *, workdir=None, workers=None):
     sw = {k: C.sweep(c, workdir=workdir, workers=workers) for k, c in cfgs.items()}
     dv, sv, okv = cut_data(sw["vbar_cut"], "vbar")
     df, sf, okf = cut_data(sw["Fbar_cut"], "Fbar")
-    dv.attrs = {"Fbar": FBAR_FIXED, "lambda_star": C.LAMBDA_STAR, "sweep": "vbar_cut"}
-    df.attrs = {"vbar": VBAR_FIXED, "lambda_star": C.LAMBDA_STAR, "sweep": "Fbar_cut"}
+    dv.attrs = {"Fbar": FBAR_FIXED, "lambda_star": paper.LAMBDA_STAR, "sweep": "vbar_cut"}
+    df.attrs = {"vbar": VBAR_FIXED, "lambda_star": paper.LAMBDA_STAR, "sweep": "Fbar_cut"}
     checks = []
-    T0 = C.PAPER["T0"]
+    T0 = paper.T0
     _, w1, n1 = monotone_steps(sf["contact_fraction"].transpose("hurst", "Fbar", "realisation"),
                                okf.transpose("hurst", "Fbar", "realisation"), "Fbar")
     checks.append(C.check(
@@ -74,7 +72,7 @@ def run(quick=False, *, workdir=None, workers=None):
     checks.append(C.check(
         "flash_increases_with_vbar", "ΔT_flash rises with v̄ at every H (smallest paired step "
         "ratio, F̄ = 0.5)", w3, 1.0, w3 > 1.0, criterion="min ratio > tol",
-        detail=f"worst of {n3} steps (pairs of realisations valid at both points)",
+        detail=f"worst of {n3} steps (pairs of realisations usable at both points)",
         source="sweeps/vbar_cut.nc"))
     # contacts vs velocity: the paper's "constant at low v̄, then broken" (informative: with
     # strong heating the viscosity drops and contacts can grow again)
@@ -106,11 +104,11 @@ def run(quick=False, *, workdir=None, workers=None):
     for key, d, along in (("Fbar_cut", df, "Fbar"), ("vbar_cut", dv, "vbar")):
         rows = [[float(H), float(x), float(d["contact_fraction_mean"].sel(hurst=H, **{along: x})),
                  float(d["flash_mean"].sel(hurst=H, **{along: x})),
-                 int(d["n_valid"].sel(hurst=H, **{along: x})),
+                 int(d["n_usable"].sel(hurst=H, **{along: x})),
                  float(d["failed_fraction"].sel(hurst=H, **{along: x}))]
                 for H in d["hurst"].values for x in d[along].values]
-        tables[key] = C.table(f"{key}: means over valid realisations",
-                              ["hurst", along, "contact_fraction", "flash_over_T0", "n_valid",
+        tables[key] = C.table(f"{key}: means over usable realisations",
+                              ["hurst", along, "contact_fraction", "flash_over_T0", "n_usable",
                                "failed_fraction"], rows)
     summary = (
         "N_c/N and ΔT_flash/T0 along the paper's two cuts for H from −1 to 3 (thermal, paper "
@@ -118,7 +116,7 @@ def run(quick=False, *, workdir=None, workers=None):
         "constant with velocity until the elastomer stops relaxing between asperities. Smooth "
         "surfaces (H ≥ 1) touch in one long-wave contact per period; rough ones (H ≤ 0) in many "
         "single-site contacts that heat strongly. Thermal solves without a state within "
-        f"{100 * C.JUMP_RTOL:g} % of the target force are excluded from the means and counted "
+        f"{100 * USABLE_FORCE_RTOL:g} % of the target force are excluded from the means and counted "
         "per point (table).")
     return C.finish({"name": NAME, "title": "Fig. 7 — contacts and flash temperature along the "
                      "force and velocity cuts", "quick": quick, "summary": summary,
@@ -154,7 +152,7 @@ def plot(result, outdir):
     return [{"file": str(p), "caption": "Fig. 7: N_c/N (top) and ΔT_flash/T0 (bottom) vs F̄ at "
              "v̄ = 0.1 (left) and vs v̄ at F̄ = 0.5 (right) for H from −1 to 3; open markers: "
              "points with excluded thermal solves (no state within "
-             f"{100 * C.JUMP_RTOL:g} % of the target force)."}]
+             f"{100 * USABLE_FORCE_RTOL:g} % of the target force)."}]
 
 
 def main(argv=None):

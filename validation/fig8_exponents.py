@@ -20,8 +20,10 @@ import time
 
 import numpy as np
 
-from validation import _common as C
-from validation.fig7_cuts import configs
+from mdrflash.status import USABLE_FORCE_RTOL
+
+from . import _common as C
+from .fig7_cuts import configs
 
 NAME = "fig8_exponents"
 #: (key, variable, sweep, along, Eq. 58 key)
@@ -48,8 +50,9 @@ def run(quick=False, *, workdir=None, workers=None):
     for key, var, sweep_name, along in FITS:
         ds = sw[sweep_name]
         other = "Fbar" if along == "vbar" else "vbar"
-        # the report's mask (converged, or a flagged jump state within JUMP_RTOL of the target)
-        masked = ds.assign({var: ds[var].where(C.valid(ds))})
+        # the report's mask (converged, or a flagged jump state within USABLE_FORCE_RTOL of
+        # the target)
+        masked = ds.assign({var: ds[var].where(C.usable(ds))})
         fit = fit_dataset(masked, var, along, n_boot=n_boot, seed=0, mask="none",
                           nan_policy="omit").isel({other: 0})
         omitted = C.failed(ds).isel({other: 0}).mean(("realisation", along))
@@ -70,7 +73,7 @@ def run(quick=False, *, workdir=None, workers=None):
     data = xr.Dataset(out, coords={"hurst": H})
     data.attrs = {"n_boot": n_boot, "fit_ranges": "vbar in [0.01, 10] at Fbar = 0.5; Fbar in "
                   "[0.5, 50] at vbar = 0.1", "nan_policy": "omit",
-                  "mask": f"converged, or a flagged jump state within {C.JUMP_RTOL:g} of the target force"}
+                  "mask": f"converged, or a flagged jump state within {USABLE_FORCE_RTOL:g} of the target force"}
     smooth = H >= 2.0
     checks = []
     for key, target in SMOOTH.items():
@@ -154,7 +157,7 @@ def plot(result, outdir):
             ax.plot(H, np.abs(e), "x", color="tab:blue", alpha=0.6, label="|fit|")
         ax.plot(Hf, pf[key], "k-", lw=1, label="paper, Eq. 58")
         if key in ("alpha_N", "alpha_T", "beta_T"):
-            from validation.fig8_exponents import SMOOTH
+            from .fig8_exponents import SMOOTH
             ax.plot([2, 3], [SMOOTH[key]] * 2, "g--", lw=1, label="smooth-surface asymptote")
         ax.set(xlabel="H", ylabel=key.replace("_", " "), title=title)
         ax.grid(alpha=0.3)

@@ -1,0 +1,137 @@
+"""The unit of work of a sweep: one point × a block of realisations (:func:`solve_chunk`).
+
+A task generates its profiles itself from ``realisation_rng(seed, r)`` (cheap) and solves
+them in one batched call of :func:`mdrflash.slide` with ``strict=False``, so per-task
+overhead is paid once per chunk, not once per solve. A solve that fails is recorded with
+``converged = False``, its :class:`~mdrflash.status.Status` and NaN observables, never
+dropped. Any single solve can be re-run alone (:func:`run_point`) and gives the same numbers
+bit for bit.
+
+This whole file is part of :func:`mdrflash.provenance.solver_fingerprint`: what is here
+decides the stored numbers (variables, dtypes, fill values, materials, solver calls).
+"""
+
+import time
+
+import numpy as np
+
+from .. import solver, surface
+from ..material import Material
+from ..status import Status
+from .config import _integer
+
+# name -> (dtype, units, long_name); the order is the dataset's variable order. Every name
+# is the attribute of :class:`mdrflash.SlideResult` it is read from.
+VARIABLES = {
+    "mu": ("f8", "1", "friction coefficient F_x/F_N (Eq. 21)"),
+    "contact_fraction": ("f8", "1", "relative number of contacts N_c/N (Eq. 22)"),
+    "contact_slope": ("f8", "1", "RMS slope over contact sites (Eq. 23)"),
+    "indentation": ("f8", "m", "rigid shift z0 of the profile (Eq. 19)"),
+    "dT_mean": ("f8", "K", "mean temperature shift mean_i(T_i - T0)"),
+    "dT_flash": ("f8", "K", "flash temperature shift max_i(T_i - T0)"),
+    "iterations": ("i4", "1", "exact ring passes used by the solve"),
+    "converged": ("?", "1", "every tolerance met (False: see status; observables may be NaN)"),
+    "status": ("i1", "1", "solver status code (see flag_values, flag_meanings)"),
+    "n_contact": ("i4", "1", "number of contact sites N_c"),
+    "normal_force": ("f8", "N", "achieved normal force sum_i f_i"),
+    "tangential_force": ("f8", "N", "tangential force F_x (Eq. 20)"),
+    "force_residual": ("f8", "1", "(sum_i f_i - F_N)/F_N"),
+    "energy_residual": ("f8", "1", "(F_x v0 - sum_i p_i)/(F_x v0) for the power model"),
+    "residual": ("f8", "1", "thermal self-consistency max_i |T_i - T0 - p_i/(2 lambda* dx)|/T0"),
+    "rms_slope": ("f8", "1", "discrete RMS slope of the profile"),
+}
+#: value of a solve that raised (and of entries not computed yet), per dtype
+FILL = {"f8": np.nan, "i4": -1, "i1": -1, "?": False}
+_RAISED = {"status": int(Status.EXCEPTION), "converged": False}
+
+
+def material_for(params):
+    """The :class:`~mdrflash.Material` of one point's parameters (Λ turned into λ*)."""
+    kw = dict(poisson=params["poisson"], T0=params["T0"], activation=params["activation"])
+    if params.get("Lambda") is not None:
+        tau0 = params["viscosity"] / params["shear_modulus"]
+        kw["lambda_star"] = (params["shear_modulus"] * params["rms_height"] ** 2
+                             / (params["Lambda"] * tau0 * params["T0"]))
+    for name in ("lambda_star", "lambda_elastomer", "lambda_rigid"):
+        if params.get(name) is not None:
+            kw[name] = params[name]
+    return Material(params["shear_modulus"], params["viscosity"], **kw)
+
+
+def solve_chunk(params, r0, r1):
+    """Solve realisations ``r0 .. r1-1`` of one point (the unit of work of a sweep).
+
+    Parameters
+    ----------
+    params : dict
+        One point's parameters (from :meth:`SweepConfig.points` or :meth:`SweepConfig.point`).
+    r0, r1 : int
+        Realisation range ``[r0, r1)``.
+
+    Returns
+    -------
+    dict
+        One array of length ``r1 - r0`` per name in :data:`VARIABLES`; ``errors``, a list of
+        ``[realisation, message]`` for solves that raised an arithmetic error (recorded as
+        failed with status ``Status.EXCEPTION`` and NaN/-1 values); ``seconds`` (wall time of
+        the task [s]) and ``cpu_seconds`` (its CPU time [s]).
+    """
+    t, c = time.perf_counter(), time.process_time()
+    mat = material_for(params)
+    Z = np.stack([surface.self_affine_profile(params["n"], params["dx"], params["rms_height"],
+                                              params["hurst"],
+                                              rng=surface.realisation_rng(params["seed"], r))
+                  for r in range(r0, r1)])
+    kw = dict(vbar=params["vbar"], Fbar=params["Fbar"], isothermal=params["isothermal"],
+              power=params["power"], elastic_term=params["elastic_term"], rtol=params["rtol"],
+              strict=False)
+    errors = []
+    try:
+        rows = solver.slide(Z, params["dx"], mat, **kw)
+    except ArithmeticError:
+        # a solver error in one row must not lose the others: redo the chunk row by row
+        # (rows are solved independently, so the numbers are the same) and record a row
+        # that raises as failed, status Status.EXCEPTION
+        rows = []
+        for i in range(r1 - r0):
+            try:
+                rows.append(solver.slide(Z[i], params["dx"], mat, **kw))
+            except ArithmeticError as exc:
+                rows.append(None)
+                errors.append([r0 + i, f"{type(exc).__name__}: {exc}"])
+    out = {}
+    for name, (dtype, _, _) in VARIABLES.items():
+        vals = [_RAISED.get(name, FILL[dtype]) if r is None else getattr(r, name) for r in rows]
+        if dtype == "f8":
+            vals = [np.nan if v is None else v for v in vals]
+        out[name] = np.asarray(vals, dtype=dtype)
+    out["errors"] = errors
+    out["seconds"] = time.perf_counter() - t
+    out["cpu_seconds"] = time.process_time() - c
+    return out
+
+
+def run_point(config, hurst, vbar, Fbar, realisation, **axes):
+    """Re-run one solve of a sweep alone.
+
+    Parameters
+    ----------
+    config : SweepConfig
+        The sweep.
+    hurst, vbar, Fbar : float
+        Point (on or off the sweep's grid).
+    realisation : int
+        Realisation index (>= 0; may exceed the sweep's count).
+    **axes
+        Values of the sweep's extra axes (``Lambda=...``, ``activation=...``, ...).
+
+    Returns
+    -------
+    dict
+        ``{variable: value}`` for every name in :data:`VARIABLES`, bit-identical to the same
+        entry of the sweep's dataset.
+    """
+    r = _integer("realisation", realisation, 0)
+    params = config.point(hurst=hurst, vbar=vbar, Fbar=Fbar, **axes)
+    res = solve_chunk(params, r, r + 1)
+    return {name: res[name][0].item() for name in VARIABLES}
