@@ -16,8 +16,7 @@ PACKAGE = ROOT / "mdrflash"
 def _imports(path):
     """Every imported module of a file (absolute, relative resolved) with the names it takes:
     ``[(module, [names])]``; nested imports (inside functions) included."""
-    rel = path.relative_to(ROOT).with_suffix("")
-    package = list(rel.parts[:-1]) if rel.name != "__init__" else list(rel.parts[:-1])
+    package = list(path.relative_to(ROOT).parts[:-1])  # a module's (or __init__'s) package
     out = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
