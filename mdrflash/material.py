@@ -13,17 +13,20 @@ Nomenclature (Heise 2015)
   shift of the master curve, ``log10 a_T = -C1 (T - T_ref)/(C2 + T - T_ref)``, with
   ``η(T) = η0 a_T(T)/a_T(T0)`` (η0 stays the viscosity at ``T0``). WLF diverges at
   ``T_ref - C2``; no temperature at or below it is accepted.
-* Winkler thermal conductance of a site (Eq. 38): ``2 λ* dx``; ``T_i - T0 = p_i/(2 λ* dx)``.
+* Winkler thermal conductance of a site (Eqs. 38-41): ``2 λ* dx``, so that
+  ``T_i - T0 = p_i/(2 λ* dx)`` (Eq. 42).
 """
 
 import math
 from dataclasses import dataclass
 
+from . import paper
 from .errors import ParameterError, check_finite_positive
 
 VISCOSITY_LAWS = ("activation", "wlf")
-DEFAULT_T0 = 300.0
-DEFAULT_ACTIVATION = 8.67  # a 30 K rise halves η at 300 K (Popov, quoted in the paper)
+#: defaults: the paper's T0 [K] and Ũ (a 30 K rise halves η at 300 K; Popov, quoted there)
+DEFAULT_T0 = paper.T0
+DEFAULT_ACTIVATION = paper.ACTIVATION
 PAPER_ALT_ACTIVATION = 141.0  # a 5 K rise shifts the spectrum one decade (Lyashenko et al.)
 
 
