@@ -398,16 +398,35 @@ def ring_sums(z, slope, z0, m, t, k):
     return k * F, k * dF, k * Fx, 0 if inc else ST_MAXIT
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2):
+    """Next indentation of the force search: the root of the local power law
+    ``F (z - zc)^p/(z0 - zc)^p`` through the current point with its slope
+    (``p = dF (z0 - zc)/F``, ``zc = -max z`` where contact begins), kept while it stays inside
+    the bracket and halves the step of two iterations before; otherwise
+    :func:`mdrflash.kernels._next_z0` (Newton or bisection). The model matches value and
+    slope, so it converges like Newton near the root, and it is exact for a power law, which
+    Σf(z0) resembles from the first touch on (a tip: p ≈ 2) — where plain Newton started
+    above the root only shortens the distance by a factor (1 - 1/p) per pass."""
+    if F > 0.0 and dF > 0.0 and z0 > zc:
+        p = dF * (z0 - zc) / F
+        if p > 0.5:
+            cand = zc + (z0 - zc) * (FN / F) ** (1.0 / p)
+            if cand > lo and cand < hi and abs(cand - z0) <= 0.5 * step2:
+                return cand
+    return _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+
+
 @njit(cache=True, nogil=True)
-def solve_force(z, slope, m, t, k, FN, rtol, maxit, z_guess):
+def solve_force(z, slope, m, t, k, FN, rtol, maxit):
     """Force control at uniform ``t``: find ``z0`` with ``Σ f = FN``.
 
     ``Σ f(z0)`` is continuous and non-decreasing (strictly increasing once anything
     touches), piecewise smooth. Bracket: no contact (``z0 = -max z``) and the full-contact
     threshold, at and beyond which ``Σ f = k n (z0 + mean z)`` exactly (so a target above it
-    is solved in closed form). Inside, safeguarded Newton with the exact slope, started at
-    ``z_guess`` when it lies in the bracket (e.g. the solution of a neighbouring realisation;
-    NaN: none), else at the threshold. Returns ``(z0, F, Fx, passes, status)``.
+    is solved in closed form). Inside, from the threshold, the local power-law step of
+    :func:`_next_z0_power` (Newton-like with the exact slope, safeguarded by the bracket).
+    Returns ``(z0, F, Fx, passes, status)``.
     """
     n = z.shape[0]
     lo = -z[m]
@@ -431,26 +450,14 @@ def solve_force(z, slope, m, t, k, FN, rtol, maxit, z_guess):
             passes += 1
         hi = z0
         Fhi = F
-    if z_guess > lo and z_guess < hi:
-        z0 = z_guess
-        F, dF, Fx, st = ring_sums(z, slope, z0, m, t, k)
-        passes += 1
-        if abs(F - FN) <= tol:
-            return z0, F, Fx, passes, st
-        if F < FN:
-            lo = z0
-            Flo = F
-        else:
-            hi = z0
-            Fhi = F
-    else:
-        z0 = hi
-        F = Fhi
-        dF = k * n  # the slope in full contact
+    zc = lo
+    z0 = hi
+    F = Fhi
+    dF = k * n  # the slope in full contact
     step1 = np.inf
     step2 = np.inf
     while passes < maxit:
-        znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+        znew = _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2)
         step2 = step1
         step1 = abs(znew - z0)
         z0 = znew
@@ -741,6 +748,7 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
     """
     n = z.shape[0]
     lo = -z[m]
+    zc = lo
     Flo = 0.0
     z0 = z0_start
     good = np.empty(n)
@@ -785,7 +793,7 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
                 return z0, F, Fx, Et, passes, st, bad
             return z0, F, Fx, Et, passes, ST_OK if abs(F - FN) <= tol else ST_MAXIT, bad
         if st == 0:
-            znew = _next_z0(z0, F, dF, FN, lo, Flo, hi, Fhi, step2)
+            znew = _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2)
             if hi == np.inf and znew - z0 <= 1e-12 * span:
                 znew = z0 + grow
                 grow *= 2.0
@@ -804,15 +812,10 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
 def solve_force_batch(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo, Po, So, out):
     """:func:`solve_force` then the storing :func:`ring_pass` for each row of ``Z``.
 
-    ``FN`` holds one target per row; each row's search starts at the previous row's
-    solution (rows of a sweep are realisations of one point, whose indentations are close).
-    ``out[r] = (z0, F, Fx, E_free, passes, status)``.
+    ``FN`` holds one target per row; ``out[r] = (z0, F, Fx, E_free, passes, status)``.
     """
-    guess = np.nan
     for r in range(Z.shape[0]):
-        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit,
-                                            guess)
-        guess = z0 if st == 0 else np.nan
+        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit)
         _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, W[r], Fo[r], C[r],
                                      Lo[r], Po[r], So[r], paper)
         out[r, 0] = z0
