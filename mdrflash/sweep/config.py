@@ -1,14 +1,16 @@
 """Sweep configuration: :class:`SweepConfig`, its TOML layout, and the grids.
 
 A sweep is the Cartesian product of parameter axes (``hurst × vbar × Fbar`` and optionally
-``Lambda``, ``activation``, ``power``, ``n``, ``dx``, ``rms_height``) times ``realisations``
+``Lambda``, ``activation``, ``power``, ``scheme``, ``n``, ``dx``, ``rms_height``) times
+``realisations``
 rough profiles per point.
 
 TOML layout
 -----------
 Tables ``[surface]`` (``n, dx, rms_height, hurst, realisations, seed``), ``[material]``
 (``shear_modulus, viscosity, poisson, lambda_star | lambda_elastomer, lambda_rigid | Lambda,
-T0, activation, power, isothermal``), optional ``[solver]`` (``elastic_term, rtol``) and
+T0, activation, power, isothermal, viscosity_law, wlf_c1, wlf_c2, T_ref``), optional
+``[solver]`` (``scheme, elastic_term, rtol``) and
 ``[axes]`` (any axis-capable key; ``hurst``, ``vbar``, ``Fbar`` may also stand in
 ``[surface]``). A value is a number, a list (an axis), or ``{logspace = [a, b, num]}``,
 ``{linspace = [a, b, num]}``, ``{values = [...]}``. Several sweeps: top-level tables are
@@ -44,8 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError, check_finite_positive
-from ..material import DEFAULT_ACTIVATION, DEFAULT_T0
-from ..solver import ELASTIC_TERMS, POWER_MODELS
+from ..material import DEFAULT_ACTIVATION, DEFAULT_T0, VISCOSITY_LAWS
+from ..solver import ELASTIC_TERMS, POWER_MODELS, SCHEMES
 
 SCHEMA_VERSION = 1
 HURST_RANGE = (-1.0, 3.0)
@@ -257,6 +259,12 @@ class SweepConfig:
     isothermal : bool, optional
         Viscosity fixed at η0. Default: True without a conductivity, False with one.
         ``isothermal=True`` with a conductivity still evaluates temperatures.
+    viscosity_law : {"activation", "wlf"}
+        Temperature dependence of η (:class:`mdrflash.Material`); ``"wlf"`` needs ``wlf_c1``,
+        ``wlf_c2`` [K] and ``T_ref`` [K].
+    scheme : str or tuple of str
+        Discretisation, ``"paper"`` or ``"continuum"`` (:func:`mdrflash.slide`); a list makes
+        it an axis.
     elastic_term : {"trapezoid", "paper"}
         Elastic force term of the solver.
     rtol : float
@@ -291,6 +299,13 @@ class SweepConfig:
     power: str | tuple = key("material", "str", axis="extra", default="paper",
                              choices=POWER_MODELS, units="", long_name="site power model")
     isothermal: bool | None = key("material", "bool", default=None)
+    viscosity_law: str = key("material", "str", default="activation", choices=VISCOSITY_LAWS)
+    wlf_c1: float | None = key("material", default=None)
+    wlf_c2: float | None = key("material", default=None)
+    T_ref: float | None = key("material", default=None)
+    scheme: str | tuple = key("solver", "str", axis="extra", default="paper", choices=SCHEMES,
+                              units="", long_name="discretisation scheme (paper: sites decide "
+                              "contact; continuum: exact between sites)")
     elastic_term: str = key("solver", "str", default="trapezoid", choices=ELASTIC_TERMS)
     rtol: float = key("solver", default=1e-10)
     name: str = "sweep"

@@ -39,6 +39,8 @@ VARIABLES = {
     "energy_residual": ("f8", "1", "(F_x v0 - sum_i p_i)/(F_x v0) for the power model"),
     "residual": ("f8", "1", "thermal self-consistency max_i |T_i - T0 - p_i/(2 lambda* dx)|/T0"),
     "rms_slope": ("f8", "1", "discrete RMS slope of the profile"),
+    "contact_length": ("f8", "m", "measure of the contact set (paper scheme: N_c dx)"),
+    "released_power": ("f8", "W", "elastic power released at free parts (E_free)"),
 }
 #: value of a solve that raised (and of entries not computed yet), per dtype
 FILL = {"f8": np.nan, "i4": -1, "i1": -1, "?": False}
@@ -47,7 +49,11 @@ _RAISED = {"status": int(Status.EXCEPTION), "converged": False}
 
 def material_for(params):
     """The :class:`~mdrflash.Material` of one point's parameters (Λ turned into λ*)."""
-    kw = dict(poisson=params["poisson"], T0=params["T0"], activation=params["activation"])
+    kw = dict(poisson=params["poisson"], T0=params["T0"], activation=params["activation"],
+              viscosity_law=params.get("viscosity_law", "activation"))
+    for name in ("wlf_c1", "wlf_c2", "T_ref"):
+        if params.get(name) is not None:
+            kw[name] = params[name]
     if params.get("Lambda") is not None:
         tau0 = params["viscosity"] / params["shear_modulus"]
         kw["lambda_star"] = (params["shear_modulus"] * params["rms_height"] ** 2
@@ -84,7 +90,7 @@ def solve_chunk(params, r0, r1):
                   for r in range(r0, r1)])
     kw = dict(vbar=params["vbar"], Fbar=params["Fbar"], isothermal=params["isothermal"],
               power=params["power"], elastic_term=params["elastic_term"], rtol=params["rtol"],
-              strict=False)
+              scheme=params.get("scheme", "paper"), strict=False)
     errors = []
     try:
         rows = solver.slide(Z, params["dx"], mat, **kw)
