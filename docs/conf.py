@@ -29,7 +29,22 @@ extensions = [
 ]
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
-exclude_patterns = ["_build", "_readme_draft.md"]
+
+
+def _stale_api_pages():
+    """Generated API pages of modules no longer listed in ``api/index.md`` (left over from an
+    earlier build after a module moved): excluded, so they do not warn as orphans."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    gen = os.path.join(here, "api", "generated")
+    if not os.path.isdir(gen):
+        return []
+    with open(os.path.join(here, "api", "index.md"), encoding="utf-8") as fh:
+        listed = {line.strip() for line in fh if line.startswith("   ") and "::" not in line}
+    return [f"api/generated/{name}" for name in sorted(os.listdir(gen))
+            if name.endswith(".rst") and name[:-4] not in listed]
+
+
+exclude_patterns = ["_build", "_readme_draft.md"] + _stale_api_pages()
 
 # MyST: $...$ and $$...$$ math, ::: fences for directives (the equation captions)
 myst_enable_extensions = ["dollarmath", "colon_fence"]
@@ -43,8 +58,8 @@ autodoc_typehints = "none"          # the numpydoc "Parameters" sections carry t
 numpydoc_show_class_members = False  # members are documented by autodoc, listed once
 numpydoc_xref_param_type = False
 
-nitpicky = False
-intersphinx_mapping = {}            # no network in CI: no intersphinx
+nitpicky = False  # docstrings name types in prose ("ndarray", "float or None")
+# no sphinx.ext.intersphinx: CI has no network, and nothing links to other projects' docs
 
 html_theme = "alabaster"
 html_title = "mdrflash"
