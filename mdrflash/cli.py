@@ -54,13 +54,36 @@ def load_profile(path):
         raise ParameterError(f"--profile: cannot read {path}: {exc}") from None
 
 
+def _measured_options(s, what):
+    """Options of a measured surface (``--topography`` / ``--from-topography``)."""
+    s.add_argument("--unit", help=f"length unit of a {what} that states none (m, mm, um, nm, ...)")
+    s.add_argument("--pixel-size", type=float, help="sample spacing of a file that states "
+                   "none, in its unit")
+    s.add_argument("--periodic", action="store_true", default=None,
+                   help="the file holds one period of a periodic surface (no closing tilt)")
+    s.add_argument("--detrend", choices=("tilt", "curvature"), default="tilt",
+                   help="remove mean and tilt (default) or the least-squares parabola/quadric")
+
+
+def _measured_kwargs(args):
+    return dict(unit=args.unit, pixel_size=args.pixel_size, periodic=args.periodic,
+                detrend=args.detrend)
+
+
 def _cmd_surface(args):
-    from .surface import self_affine_profile
     from ._provenance import provenance
     t = time.perf_counter()
-    z = self_affine_profile(args.n, args.dx, args.rms_height, args.hurst, seed=args.seed)
-    params = dict(n=args.n, dx=args.dx, rms_height=args.rms_height, hurst=args.hurst,
-                  seed=args.seed)
+    if args.from_topography is not None:
+        z, dx, params = _surface_from_topography(args)
+    else:
+        from .surface import self_affine_profile
+        if args.rms_height is None or args.hurst is None or args.n is None or args.dx is None:
+            raise ParameterError("give --n, --dx, --rms-height and --hurst (or --from-topography "
+                                 "FILE)")
+        z = self_affine_profile(args.n, args.dx, args.rms_height, args.hurst, seed=args.seed)
+        dx = args.dx
+        params = dict(n=args.n, dx=args.dx, rms_height=args.rms_height, hurst=args.hurst,
+                      seed=args.seed)
     prov = provenance(params, {"seconds": time.perf_counter() - t})
     if args.out.endswith(".npy"):
         np.save(args.out, z)
@@ -70,9 +93,33 @@ def _cmd_surface(args):
     else:
         header = "mdrflash surface heights [m], one per line\n" + dumps(prov)
         np.savetxt(args.out, z, header=header)
-    print(f"wrote {args.out}: n={len(z)}, dx={args.dx:g} m, rms_height={args.rms_height:g} m, "
-          f"hurst={args.hurst:g}, seed={args.seed}", file=sys.stderr)
+    print(f"wrote {args.out}: n={len(z)}, dx={dx:g} m, rms_height={np.sqrt(np.mean(z * z)):g} m"
+          f", seed={args.seed}", file=sys.stderr)
     return 0
+
+
+def _surface_from_topography(args):
+    """The MDR substitute of a map (--n, --dx, --seed) or the resampled line scan (--dx)."""
+    from . import topography as tp
+    if args.rms_height is not None or args.hurst is not None:
+        raise ParameterError("--from-topography takes the spectrum from the file: do not give "
+                             "--rms-height or --hurst")
+    kw = _measured_kwargs(args)
+    kind = tp._source_kind(args.from_topography, dict(kw, reader="auto"))
+    if kind == "map":
+        if args.n is None or args.dx is None or args.seed is None:
+            raise ParameterError("the MDR substitute of a 2-D map needs --n, --dx and --seed")
+        p = tp.mdr_substitute_profile(args.from_topography, n=args.n, dx=args.dx,
+                                      seed=args.seed, realisation=args.realisation,
+                                      window=args.window, **kw)
+    else:
+        p = tp.read_profile(args.from_topography, dx=args.dx, **kw)
+        if args.n is not None and args.n != p.n:
+            raise ParameterError(f"--n {args.n}: the line scan has {p.n} sites at dx={p.dx:g} m")
+    params = dict(source=args.from_topography, source_sha256=tp.file_sha256(args.from_topography),
+                  kind=kind, n=p.n, dx=p.dx, seed=args.seed, realisation=args.realisation,
+                  window=args.window, **kw, surface=p.info)
+    return p.heights, p.dx, params
 
 
 def _material_from_args(args):
@@ -90,14 +137,26 @@ def _material_from_args(args):
 
 def _cmd_slide(args):
     from .solver import slide
-    z = load_profile(args.profile)
+    measured = None
+    if args.topography is not None:
+        from .topography import read_profile
+        prof = read_profile(args.topography, dx=args.dx, line=args.line, **_measured_kwargs(args))
+        z, dx, measured = prof.heights, prof.dx, prof.info
+    else:
+        if args.dx is None:
+            raise ParameterError("--dx is required with --profile")
+        if args.line is not None or args.unit is not None or args.pixel_size is not None or \
+                args.periodic is not None or args.detrend != "tilt":
+            raise ParameterError("--line, --unit, --pixel-size, --periodic and --detrend go "
+                                 "with --topography, not --profile")
+        z, dx = load_profile(args.profile), args.dx
     mat = _material_from_args(args)
     thermal_given = mat.lambda_star is not None
     if not args.isothermal and not thermal_given:
         raise ParameterError("give --isothermal or a thermal conductivity (--lambda-star LAM "
                              "or --lambda-elastomer LAM [--lambda-rigid LAM])")
     t = time.perf_counter()
-    res = slide(z, args.dx, mat, velocity=args.velocity, vbar=args.vbar,
+    res = slide(z, dx, mat, velocity=args.velocity, vbar=args.vbar,
                 normal_force=args.normal_force, Fbar=args.Fbar, indentation=args.indentation,
                 isothermal=args.isothermal, power=args.power, elastic_term=args.elastic_term)
     seconds = time.perf_counter() - t
@@ -111,6 +170,9 @@ def _cmd_slide(args):
     keys += ["converged", "n_clipped"]
     from ._provenance import provenance
     params = {k_: v for k_, v in vars(args).items() if k_ != "func"}
+    if measured is not None:
+        from .topography import file_sha256
+        params.update(dx=dx, source_sha256=file_sha256(args.topography), surface=measured)
     prov = provenance(params, {"seconds": seconds})
     dicts = [dict({k_: getattr(r, k_) for k_ in keys}, provenance=prov) for r in rows]
     if args.json:
@@ -139,18 +201,33 @@ def build_parser():
     p.add_argument("--version", action="version", version=f"mdrflash {package_version()}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
-    s = sub.add_parser("surface", help="generate a self-affine profile")
-    s.add_argument("--n", type=int, required=True, help="number of sites (>= 2)")
-    s.add_argument("--dx", type=float, required=True, help="site spacing [m]")
-    s.add_argument("--rms-height", type=float, required=True, help="RMS height h [m]")
-    s.add_argument("--hurst", type=float, required=True, help="Hurst exponent in [-1, 3]")
+    s = sub.add_parser("surface", help="generate a self-affine profile, or the profile of a "
+                       "measured surface (--from-topography)")
+    s.add_argument("--n", type=int, help="number of sites (>= 2)")
+    s.add_argument("--dx", type=float, help="site spacing [m]")
+    s.add_argument("--rms-height", type=float, help="RMS height h [m]")
+    s.add_argument("--hurst", type=float, help="Hurst exponent in [-1, 3]")
     s.add_argument("--seed", type=int, default=None, help="random seed (reproducible)")
     s.add_argument("--out", required=True, help="output .npy (or text) file")
+    s.add_argument("--from-topography", metavar="FILE", help="measured surface: a 2-D map gives "
+                   "its 1-D MDR substitute (--n, --dx, --seed), a line scan is resampled to --dx")
+    s.add_argument("--realisation", type=int, default=0, help="realisation index of the "
+                   "substitute (phases from seed and realisation; default 0)")
+    s.add_argument("--window", choices=("auto", "hann", "none"), default="auto",
+                   help="window of the map's spectrum (auto: Hann unless --periodic)")
+    _measured_options(s, "file")
     s.set_defaults(func=_cmd_surface)
 
     s = sub.add_parser("slide", help="steady sliding of the Kelvin chain over a profile")
-    s.add_argument("--profile", required=True, help=".npy (1-D/2-D) or text file of heights [m]")
-    s.add_argument("--dx", type=float, required=True, help="site spacing [m]")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--profile", help=".npy (1-D/2-D) or text file of heights [m]")
+    g.add_argument("--topography", metavar="FILE", help="measured line scan (any format "
+                   "SurfaceTopography reads, or plain text/CSV/.npy): units from the file, "
+                   "detrended, closed by its end-to-end tilt, resampled to --dx if given")
+    s.add_argument("--dx", type=float, help="site spacing [m] (required with --profile)")
+    s.add_argument("--line", type=int, help="with --topography of a 2-D map: use the line "
+                   "heights[:, LINE] along x")
+    _measured_options(s, "file")
     s.add_argument("--shear-modulus", type=float, required=True, help="G [Pa]")
     s.add_argument("--viscosity", type=float, required=True, help="eta0 [Pa s] at T0")
     s.add_argument("--poisson", type=float, default=0.5, help="Poisson ratio (default 0.5)")
