@@ -133,3 +133,92 @@ def test_console_script_subprocess(zfile):
                         *SLIDE, "--vbar", "0", "--Fbar", "1", "--isothermal"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and p.stderr.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- measured surfaces
+
+MATERIAL = ["--shear-modulus", "1e6", "--viscosity", "1e4"]
+
+
+@pytest.fixture
+def xy_scan(tmp_path):
+    """A profilometer-style x-y text scan in µm (non-periodic piece of a long profile)."""
+    z = m.self_affine_profile(4096, 1e-6, 1e-6, 0.7, seed=5)[100:700] * 1e6
+    path = tmp_path / "scan.txt"
+    np.savetxt(path, np.c_[np.arange(600) * 1.0, z], header="x [um]  height [um]")
+    return path
+
+
+def test_slide_topography_equals_api(xy_scan, capsys):
+    code, out, err = run(["slide", "--topography", str(xy_scan), "--unit", "um", *MATERIAL,
+                          "--vbar", "0.3", "--Fbar", "2", "--isothermal", "--json"], capsys)
+    assert code == 0, err
+    d = json.loads(out)
+    p = m.read_profile(str(xy_scan), unit="um")
+    r = m.slide(p.heights, p.dx, m.Material(1e6, 1e4), vbar=0.3, Fbar=2.0)
+    assert d["mu"] == r.mu and d["n_contact"] == r.n_contact
+    par = d["provenance"]["parameters"]
+    assert par["dx"] == p.dx == 1e-6 and len(par["source_sha256"]) == 64
+    assert par["surface"]["periodisation"] == "closing tilt" and par["surface"]["n_measured"] == 600
+    code, out, _ = run(["slide", "--topography", str(xy_scan), "--unit", "um", "--dx", "2e-6",
+                        *MATERIAL, "--vbar", "0.3", "--Fbar", "2", "--isothermal", "--json"],
+                       capsys)
+    assert code == 0 and json.loads(out)["provenance"]["parameters"]["surface"]["resampled"]
+
+
+def test_surface_from_topography_map_and_line(tmp_path, xy_scan, capsys):
+    h = m.self_affine_profiles(64, 1e-6, 1e-6, 0.7, 64, seed=3) * 1e9   # any 64x64 map, nm
+    mp = tmp_path / "map.npy"
+    np.save(mp, h)
+    out = tmp_path / "sub.npy"
+    code, _, err = run(["surface", "--from-topography", str(mp), "--unit", "nm", "--pixel-size",
+                        "1000", "--n", "200", "--dx", "1e-6", "--seed", "4", "--realisation",
+                        "2", "--out", str(out)], capsys)
+    assert code == 0, err
+    ref = m.mdr_substitute_profile(h * 1e-9, n=200, dx=1e-6, seed=4, realisation=2, unit="m",
+                                   pixel_size=1e-6)
+    z = np.load(out)
+    assert np.max(np.abs(z - ref.heights)) < 1e-12 * np.abs(ref.heights).max()
+    prov = json.loads(open(str(out) + ".json").read())
+    par = prov["parameters"]
+    assert par["kind"] == "map" and par["seed"] == 4 and par["realisation"] == 2
+    assert len(par["source_sha256"]) == 64 and par["surface"]["window"] == "hann"
+    back = m.read_profile(str(out))                     # mdrflash's own file: metres, periodic
+    assert back.dx == 1e-6 and np.max(np.abs(back.heights - (z - z.mean()))) < 1e-20
+    txt = tmp_path / "line.txt"
+    code, _, err = run(["surface", "--from-topography", str(xy_scan), "--unit", "um", "--dx",
+                        "2e-6", "--out", str(txt)], capsys)
+    assert code == 0, err
+    line = m.read_profile(str(xy_scan), unit="um", dx=2e-6)
+    assert np.max(np.abs(np.loadtxt(txt) - line.heights)) < 1e-15
+
+
+@pytest.mark.parametrize("args, word", [
+    (["slide", "--topography", "{scan}", *MATERIAL, "--vbar", "1", "--Fbar", "1",
+      "--isothermal"], "unit"),
+    (["slide", "--topography", "{map}", "--unit", "m", "--pixel-size", "1e-6", *MATERIAL,
+      "--vbar", "1", "--Fbar", "1", "--isothermal"], "--line"),
+    (["slide", "--topography", "{nan}", "--unit", "m", "--pixel-size", "1e-6", *MATERIAL,
+      "--vbar", "1", "--Fbar", "1", "--isothermal"], "NaN"),
+    (["slide", "--topography", "{scan}", "--unit", "parsec", *MATERIAL, "--vbar", "1",
+      "--Fbar", "1", "--isothermal"], "unknown length unit"),
+    (["slide", "--profile", "{nan}", "--line", "2", *SLIDE, "--vbar", "1", "--Fbar", "1",
+      "--isothermal"], "--topography"),
+    (["slide", "--profile", "{nan}", *MATERIAL, "--vbar", "1", "--Fbar", "1",
+      "--isothermal"], "--dx"),
+    (["surface", "--from-topography", "{map}", "--unit", "m", "--pixel-size", "1e-6", "--n",
+      "64", "--dx", "1e-6", "--out", "{out}"], "--seed"),
+    (["surface", "--from-topography", "{map}", "--unit", "m", "--pixel-size", "1e-6", "--n",
+      "64", "--dx", "1e-6", "--seed", "1", "--hurst", "0.7", "--out", "{out}"], "--hurst"),
+    (["surface", "--n", "64", "--dx", "1e-6", "--out", "{out}"], "--rms-height"),
+    (["surface", "--from-topography", "{scan}", "--unit", "um", "--n", "7", "--out", "{out}"],
+     "--n"),
+])
+def test_measured_bad_input_exit2_one_line(tmp_path, xy_scan, capsys, args, word):
+    np.save(tmp_path / "map.npy", np.ones((16, 16)))
+    np.save(tmp_path / "nan.npy", np.r_[np.ones(30), np.nan])
+    paths = dict(scan=str(xy_scan), map=str(tmp_path / "map.npy"),
+                 nan=str(tmp_path / "nan.npy"), out=str(tmp_path / "o.npy"))
+    code, _, err = run([a.format(**paths) for a in args], capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and word in lines[0] and "Traceback" not in err, err

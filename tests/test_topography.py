@@ -467,3 +467,21 @@ def test_surfacetopography_inputs_are_checked(st, tmp_path):
     with pytest.raises(m.ParameterError, match="not uniformly spaced"):
         m.read_profile(nu)
     assert m.read_profile(nu, dx=1e-6).n == int(np.floor(x[-1] - x[0]))
+
+
+def test_worked_example_runs(st):
+    """examples/measured_surface/run.py, quick: x3p map -> substitute -> thermal slide."""
+    import importlib.util
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    path = os.path.join(root, "examples", "measured_surface", "run.py")
+    spec = importlib.util.spec_from_file_location("measured_surface_run", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.run(quick=True)
+    sub = out["substitute"]
+    assert sub["unit"] == "m" and sub["map_shape"] == (160, 160) and sub["window"] == "hann"
+    assert abs(sub["rms_height"] ** 2 / (sub["variance_fraction"] * sub["map_rms_height"] ** 2)
+               - 1) < 1e-6
+    for row in out["per_realisation"] + [out["line_scan"]]:
+        assert row["converged"] and row["dT_flash"] >= row["dT_mean"] > 0
+    assert out["line_scan"]["n"] == 499 and out["line_scan"]["rms_slope_change"] <= 0
