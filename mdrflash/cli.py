@@ -105,7 +105,7 @@ def _surface_from_topography(args):
         raise ParameterError("--from-topography takes the spectrum from the file: do not give "
                              "--rms-height or --hurst")
     kw = _measured_kwargs(args)
-    kind = tp._source_kind(args.from_topography, dict(kw, reader="auto"))
+    kind = tp.surface_kind(args.from_topography, dict(kw, reader="auto"))
     if kind == "map":
         if args.n is None or args.dx is None or args.seed is None:
             raise ParameterError("the MDR substitute of a 2-D map needs --n, --dx and --seed")

@@ -27,13 +27,14 @@ Conventions
 * Spectra (own numpy code, always, with or without SurfaceTopography installed, so the numbers
   do not depend on what is installed): periodogram of the detrended (and, for non-periodic
   maps, Hann-windowed) map, ``v_m = |FFT(h)_m|² / (nx ny)²`` for each wave vector ``q_m``, so
-  that ``Σ_{m≠0} v_m`` is the variance (Parseval). ``V(q) = Σ_{0<|q_m|≤q} v_m`` is the
-  cumulative variance inside radius ``q``.
+  that ``Σ_{m≠0} v_m`` is the variance (Parseval); ``C2(q) = <v_m> / (Δq_x Δq_y)`` its
+  average over a ring of radius ``q`` (variance per unit area of wave-vector space).
 * The 2-D → 1-D rule (Eq. 1 of Heise 2015; T. Geike and V. L. Popov, Phys. Rev. E 76,
   036710 (2007), ``C1D(q) = π q C2D(q)`` for isotropic surfaces with the two-sided 1-D
   spectrum): the one-sided 1-D spectral density is the map's variance per unit ``|q|``,
-  ``C1(q) = dV/dq = 2π q C2(q)``. Then ``∫ C1 dq = ∫ C2 d²q`` (RMS height) and
-  ``∫ q² C1 dq = ∫ |q|² C2 d²q`` (mean-square **gradient** ``<|∇h|²> = <h_x²> + <h_y²>``)
+  ``C1(q) = 2π q C2(q)``. Then ``∫ C1 dq = ∫ C2 d²q`` (RMS height) and
+  ``∫ q² C1 dq = ∫ |q|² C2 d²q`` (mean-square **gradient**,
+  ``<|∇h|²> = <h_x²> + <h_y²>``)
   hold identically in the continuum. The RMS slope of the substitute is the map's full
   gradient, ``√2`` times the RMS slope of a line scan of an isotropic surface.
 """
@@ -108,7 +109,8 @@ class SubstituteSpectrum:
         Wave numbers ``q_k = 2π k/(n dx)``, ``k = 1..n//2`` [1/m].
     power : ndarray, shape (n//2,)
         Variance carried by mode ``k`` [m²]: ``∫ C1(q) dq`` over the mode's bin
-        ``[q_k - Δq/2, q_k + Δq/2]`` (the last bin ends at ``π/dx``). ``Σ power`` is the
+        ``[q_k - Δq/2, q_k + Δq/2]`` (the last bin ends at ``π/dx``), times
+        ``info["normalisation"]``. ``Σ power`` is the
         substitute's mean-square height.
     source : str
         Where the map came from.
@@ -235,7 +237,8 @@ def _from_st(topo, *, unit, pixel_size, periodic, source):
     f = _unit_factor(u, source)
     if topo.has_undefined_data:
         h = topo.heights()
-        n_bad = int(np.ma.count_masked(h)) if np.ma.isMaskedArray(h) else int(np.sum(~np.isfinite(h)))
+        n_bad = int(np.ma.count_masked(h)) if np.ma.isMaskedArray(h) else \
+            int(np.sum(~np.isfinite(h)))
         raise ParameterError(f"{source} has {n_bad} missing (undefined) points; fill them "
                              "first (e.g. topography.interpolate_undefined_data()) or cut them out")
     per = bool(topo.is_periodic) if periodic is None else bool(periodic)
@@ -634,7 +637,7 @@ def radial_variance(heights, pixel_size, *, periodic=False, window="auto"):
     h = np.asarray(heights, dtype=float)
     nx, ny = h.shape
     sx, sy = pixel_size
-    win = "hann" if (window == "auto" and not periodic) else ("none" if window == "auto" else window)
+    win = window if window != "auto" else ("none" if periodic else "hann")
     variance = float(np.mean((h - h.mean()) ** 2))
     if win == "hann":
         w = np.outer(_hann(nx), _hann(ny))
@@ -817,20 +820,28 @@ def mdr_substitute_profile(source, *, n, dx, seed, realisation=0, unit=None, pix
 
     Notes
     -----
-    The map's periodogram gives the cumulative variance ``V(q)`` inside radius ``q``
-    (isotropic part: ``q ≤ π/max(sx, sy)``, the inscribed circle; the corners of the square
-    wave-vector domain are not isotropically sampled and are left out). Its derivative is
-    the 1-D spectrum ``C1(q) = dV/dq = 2π q C2(q)`` (Eq. 1; Geike & Popov 2007); ``C1`` is
-    taken constant on each radial bin of width ``2π/min(Lx, Ly)``. Chain mode ``k``
-    (``q_k = 2πk/(n dx)``) carries the variance ``∫ C1 dq`` over its own bin, so
-    amplitudes are deterministic (PHYSICS.md §1) and the phases alone are random. Hence,
-    independently of the realisation (Parseval):
+    The map's periodogram (:func:`radial_variance`) is averaged over rings of width
+    ``Δq = 2π/min(Lx, Ly)`` (isotropic part only: ``|q| ≤ π/max(sx, sy)``, the inscribed
+    circle; the corners of the square wave-vector domain are not isotropically sampled and
+    are left out), giving ``C2(q)``, and mapped by Eq. 1 (Geike & Popov 2007) to
+    ``C1(q) = 2π q C2(q)``, taken constant on each ring. Chain mode ``k``
+    (``q_k = 2πk/(n dx)``) carries the variance ``∫ C1 dq`` over its own bin
+    ``[q_k - π/(n dx), q_k + π/(n dx)]``; the powers are then scaled by one factor
+    (``info["normalisation"]``, 1 within a few % — the ring average smooths the square
+    lattice's uneven count of modes per ring) so that the mean-square height is the map's
+    variance in the common band exactly. Amplitudes are deterministic (PHYSICS.md §1) and
+    the phases alone are random. Hence, independently of the realisation (Parseval):
 
     * the substitute's mean-square height equals the map's variance in the common band
-      ``[max(π/(n dx), Δq/2), min(π/dx, π/max(sx, sy))]`` exactly (to rounding);
+      ``[max(π/(n dx), Δq/2), min(π/dx, π/max(sx, sy))]`` exactly (to rounding); with the
+      band covering the map, that is the map's detrended RMS height (less the corners'
+      share, ``variance_fraction``);
     * its spectral mean-square slope ``Σ q_k² P_k`` equals the map's mean-square
-      **gradient** ``Σ |q_m|² v_m`` in that band up to where in a bin the modes lie
-      (tests: within 1e-3 for a 256² map on its own grid).
+      **gradient** ``Σ |q_m|² v_m`` in that band to within the ring discretisation: for
+      256² maps on their own grid within 2.5 % per map and 0.5 % on average for
+      ``H ≤ 1``; for ``H > 1`` (slope carried by the longest waves) 3-6 % low, because the
+      lowest ring mixes ``|q| = Δq`` and ``√2 Δq``, which a chain of the map's length holds
+      at ``Δq`` only.
 
     Wave numbers the chain has but the map has not (``n dx`` longer than the map, ``dx``
     finer than its pixel) get zero amplitude: nothing is extrapolated. Wave numbers the map
@@ -845,10 +856,11 @@ def mdr_substitute_profile(source, *, n, dx, seed, realisation=0, unit=None, pix
     spectral with spectral.
 
     ``info`` keys: ``unit``, ``unit_factor``, ``map_shape``, ``map_pixel`` [m],
-    ``map_periodic``, ``detrend``, ``window``, ``band`` and ``map_band`` [1/m],
-    ``map_rms_height`` (real space, detrended) [m], ``map_rms_gradient`` (finite
-    differences), ``map_band_rms_height`` [m], ``map_band_rms_gradient`` (spectral, in the
-    band), ``variance_fraction``, ``gradient2_fraction``, ``isotropic_gradient2_fraction``,
+    ``map_periodic``, ``detrend``, ``window``, ``window_restored``, ``band`` and
+    ``map_band`` [1/m], ``map_rms_height`` (real space, detrended) [m],
+    ``map_rms_gradient`` (finite differences), ``map_band_rms_height`` [m],
+    ``map_band_rms_gradient`` (spectral, in the band), ``variance_fraction``,
+    ``gradient2_fraction``, ``isotropic_gradient2_fraction``, ``normalisation``,
     ``rms_height`` [m], ``rms_slope_spectral``, ``rms_slope`` (discrete), ``seed``,
     ``realisation``.
     """
@@ -870,8 +882,11 @@ def file_sha256(path):
     return h.hexdigest()
 
 
-def _source_kind(source, options):
-    """'map' or 'line' (reads the source once; cached for files)."""
+def surface_kind(source, options):
+    """``"map"`` (2-D) or ``"line"`` (line scan): what a source holds (it is read).
+
+    ``options``: dict with ``unit``, ``pixel_size``, ``periodic``, ``reader`` as in
+    :func:`read_profile` (missing keys: defaults)."""
     raw = _load(source, unit=options.get("unit"), pixel_size=options.get("pixel_size"),
                 periodic=options.get("periodic"), reader=options.get("reader", "auto"))
     return "map" if raw.heights.ndim == 2 else "line"
@@ -880,7 +895,7 @@ def _source_kind(source, options):
 @functools.lru_cache(maxsize=8)
 def _cached(path, stamp, n, dx, options):
     opts = dict(options)
-    if _source_kind(path, opts) == "map":
+    if surface_kind(path, opts) == "map":
         return mdr_substitute_spectrum(path, n=n, dx=dx, **opts)
     return read_profile(path, dx=dx, **{k: v for k, v in opts.items() if k != "window"})
 
@@ -930,7 +945,7 @@ def profile_for_realisation(source, *, n, dx, seed, realisation, **options):
         opts = dict(options, pixel_size=tuple(np.atleast_1d(ps).tolist()) if ps is not None
                     else None)
         made = _cached(path, (st_.st_mtime_ns, st_.st_size), n, dx, tuple(sorted(opts.items())))
-    elif _source_kind(source, options) == "map":
+    elif surface_kind(source, options) == "map":
         made = mdr_substitute_spectrum(source, n=n, dx=dx, **options)
     else:
         made = read_profile(source, dx=dx, **{k: v for k, v in options.items() if k != "window"})

@@ -83,8 +83,8 @@ def main():
     args = ap.parse_args()
     out = run(quick=args.quick)
     s, i = out["substitute"], out["inputs"]
-    print(f"map {s['map_shape']} pixel {s['map_pixel'][0] * 1e6:g} µm (unit in file: {s['unit']}), "
-          f"RMS height {s['map_rms_height'] * 1e6:.3f} µm, RMS gradient (finite differences) "
+    print(f"map {s['map_shape']} pixel {s['map_pixel'][0] * 1e6:g} µm (unit in file: "
+          f"{s['unit']}), RMS height {s['map_rms_height'] * 1e6:.3f} µm, RMS gradient (finite differences) "
           f"{s['map_rms_gradient']:.3f}")
     print(f"substitute n={i['n']} dx={i['dx'] * 1e6:g} µm: RMS height {s['rms_height'] * 1e6:.3f} "
           f"µm, RMS slope {s['rms_slope_spectral']:.3f} (spectral) / {s['rms_slope']:.3f} "
