@@ -458,11 +458,18 @@ def read_profile(source, *, dx=None, unit=None, pixel_size=None, periodic=None,
     slope, so the ring's RMS slope is the standard deviation of the measured slopes, the
     smallest of any tilt: ``g_ring² = g_lsq² - (t - t_lsq)²`` against the least-squares
     detrended scan. ``info`` reports ``t``, ``t_lsq``, both RMS slopes and heights and
-    ``rms_slope_change = g_ring/g_lsq - 1`` (≤ 0; a few 1e-3 for a scan of a thousand
-    points, shrinking with its length). The alternatives were rejected: least-squares
-    detrending alone leaves a jump at the seam (one artificial cliff, which can be the
-    flash temperature's site), mirroring doubles the scan and slides half of it backwards,
-    a window tapers the heights (changes RMS height and slope near the ends).
+    ``rms_slope_change = g_ring/g_lsq - 1`` (≤ 0; measured over self-affine scans of
+    1000-5000 points: -0.1 % on average and at most -0.6 % at H = 0.8, -0.002 % at
+    H = 0.3). The price is in the heights: the closing tilt is not the least-squares one,
+    so the ring's RMS height exceeds the least-squares detrended scan's (measured +10 to
+    +16 % on average, single scans up to +70 %; ``rms_height`` against
+    ``rms_height_lsq``) — the end mismatch becomes a ramp over the whole length, i.e. the
+    longest wave. Slopes drive friction and heat, so they are what is kept. The
+    alternatives were rejected: least-squares detrending alone leaves a jump at the seam
+    (one artificial cliff, which can be the flash temperature's site), a short bridge over
+    the seam is such a cliff spread over a few sites, mirroring doubles the scan and slides
+    half of it backwards, a window tapers the heights (changes RMS height and slope near
+    the ends).
 
     A line scan used directly is a 1-D surface (the paper's view). The MDR substitute of an
     isotropic surface has the slope of its full gradient, ``√2`` times a line scan's: use a
