@@ -6,7 +6,6 @@ invariance of the isothermal state, every site equation of a coupled state), the
 kernels against the plain-Python twin :mod:`mdrflash.reference_continuum`, and bad input.
 """
 
-import math
 
 import numpy as np
 import pytest
