@@ -20,6 +20,7 @@ from .errors import ConvergenceError, ParameterError
 from .material import Material, series_conductivity
 from .provenance import package_version as _pv
 from .solver import SlideResult, slide
+from .state import load_state, save_state
 from .status import Status, usable
 from .surface import rms_slope, self_affine_profile, self_affine_profiles
 from .topography import Profile, mdr_substitute_profile, read_profile
@@ -27,6 +28,6 @@ from .topography import Profile, mdr_substitute_profile, read_profile
 __version__ = _pv()
 
 __all__ = ["ConvergenceError", "Material", "ParameterError", "Profile", "SlideResult",
-           "Status", "__version__", "mdr_substitute_profile", "read_profile", "rms_slope",
-           "self_affine_profile", "self_affine_profiles", "series_conductivity", "slide",
-           "usable"]
+           "Status", "__version__", "load_state", "mdr_substitute_profile", "read_profile",
+           "rms_slope", "save_state", "self_affine_profile", "self_affine_profiles",
+           "series_conductivity", "slide", "usable"]

@@ -170,18 +170,44 @@ def full_contact_B_dimensionless(Lambda, vbar_, rms_slope, dx, rms_height):
     return 2.0 * Lambda * vbar_ ** 2 * (rms_slope * dx / rms_height) ** 2
 
 
+def _viscosity_factor(law):
+    """``(φ, φ'(1))`` of a viscosity law: a number is the activation law's Ũ, a
+    :class:`~mdrflash.Material` brings its own law. ``φ(θ) = η(θ T0)/η0``."""
+    from .material import Material
+    if isinstance(law, Material):
+        T0 = law.T0
+
+        def phi(theta):
+            return float(law.viscosity_at(theta * T0)) / law.viscosity
+
+        return phi, law.law_slope()
+    U = float(law)
+
+    def phi(theta):
+        return theta * math.exp(U * (1.0 / theta - 1.0))
+
+    return phi, 1.0 - U
+
+
 def theta_linearised(B, activation):
-    """Eq. 56: ``ΔT/T0 = 1/(1/B + Ũ - 1)`` (small θ, uniform temperature)."""
+    """Eq. 56 linearised: ``ΔT/T0 = 1/(1/B - φ'(1))`` (small θ, uniform temperature), which
+    for the activation law (``activation`` = Ũ, a number) is ``1/(1/B + Ũ - 1)``; a
+    :class:`~mdrflash.Material` as ``activation`` uses its viscosity law (e.g. WLF:
+    ``φ'(1) = -C1 ln10 C2/(C2 + T0 - T_ref)²`` per kelvin, times T0)."""
     if B <= 0:
         return 0.0
-    denom = 1.0 / B + activation - 1.0
+    _, slope = _viscosity_factor(activation)
+    denom = 1.0 / B - slope
     if denom <= 0:
-        raise ParameterError(f"linearised estimate undefined: 1/B + activation - 1 = {denom} <= 0")
+        raise ParameterError(f"linearised estimate undefined: 1/B - phi'(1) = {denom} <= 0")
     return 1.0 / denom
 
 
 def theta_exact(B, activation):
-    """Root ``θ > 0`` of ``θ = B (1+θ) exp[Ũ (1/(1+θ) - 1)]`` (uniform temperature, Eq. 56).
+    """Root ``θ > 0`` of ``θ = B φ(1 + θ)`` (uniform temperature, Eq. 56): the mean
+    temperature of full contact is proportional to the viscosity at that temperature. For
+    the activation law (``activation`` = Ũ) ``θ = B (1+θ) exp[Ũ (1/(1+θ) - 1)]``; a
+    :class:`~mdrflash.Material` uses its own law (WLF: ``φ = a_T(T)/a_T(T0)``).
 
     Raises ParameterError when no positive root exists below θ = 100.
     """
@@ -189,9 +215,10 @@ def theta_exact(B, activation):
         raise ParameterError(f"B must be >= 0, got {B}")
     if B == 0:
         return 0.0
+    phi, _ = _viscosity_factor(activation)
 
     def g(t):
-        return t - B * (1.0 + t) * math.exp(activation * (1.0 / (1.0 + t) - 1.0))
+        return t - B * phi(1.0 + t)
 
     hi = 1.0
     while g(hi) < 0.0:

@@ -125,6 +125,8 @@ def _material_from_args(args):
         kw["lambda_elastomer"] = args.lambda_elastomer
     if getattr(args, "lambda_rigid", None) is not None:
         kw["lambda_rigid"] = args.lambda_rigid
+    if getattr(args, "wlf", None) is not None:
+        kw.update(viscosity_law="wlf", wlf_c1=args.wlf[0], wlf_c2=args.wlf[1], T_ref=args.wlf[2])
     return Material(args.shear_modulus, args.viscosity, poisson=args.poisson, T0=args.T0,
                     activation=args.activation, **kw)
 
@@ -152,22 +154,30 @@ def _cmd_slide(args):
     t = time.perf_counter()
     res = slide(z, dx, mat, velocity=args.velocity, vbar=args.vbar,
                 normal_force=args.normal_force, Fbar=args.Fbar, indentation=args.indentation,
-                isothermal=args.isothermal, power=args.power, elastic_term=args.elastic_term)
+                isothermal=args.isothermal, power=args.power, elastic_term=args.elastic_term,
+                scheme=args.scheme)
     seconds = time.perf_counter() - t
     rows = res if isinstance(res, list) else [res]
+    if args.save is not None and len(rows) != 1:
+        raise ParameterError(f"--save writes one state: give a 1-D profile, got {len(rows)} rows")
     for r in rows:
         if not r.converged:
             print(f"mdrflash: warning: {r.status_message}; "
                   f"force_residual={r.force_residual:.3e}", file=sys.stderr)
     # temperatures whenever a conductivity is given (with --isothermal: at fixed viscosity)
     keys = list(rows[0].JSON_KEYS) + (list(rows[0].THERMAL_KEYS) if thermal_given else [])
-    keys += ["converged", "n_clipped"]
+    keys += [k_ for k_ in ("contact_length", "energy_residual", "released_power", "scheme",
+                           "converged", "n_clipped") if k_ not in keys]
     from .provenance import provenance
     params = {k_: v for k_, v in vars(args).items() if k_ != "func"}
     if measured is not None:
         from .topography import file_sha256
         params.update(dx=dx, source_sha256=file_sha256(args.topography), surface=measured)
     prov = provenance(params, {"seconds": seconds})
+    if args.save is not None:
+        from .state import save_state
+        saved = save_state(rows[0], args.save, parameters=params, timings={"seconds": seconds})
+        print(f"wrote {saved}", file=sys.stderr)
     dicts = [dict({k_: getattr(r, k_) for k_ in keys}, status=r.status.label,
                   status_message=r.status_message, provenance=prov) for r in rows]
     if args.json:
@@ -272,7 +282,15 @@ def build_parser():
     s.add_argument("--power", choices=("paper", "dissipated"), default="paper",
                    help="site power model (default paper, Eqs. 43-44)")
     s.add_argument("--elastic-term", choices=("trapezoid", "paper"), default="trapezoid",
-                   help="elastic force term (w_i + w_i+1)/2 (default) or w_i")
+                   help="elastic force term (w_i + w_i+1)/2 (default) or w_i (paper scheme)")
+    s.add_argument("--scheme", choices=("paper", "continuum"), default="paper",
+                   help="discretisation: paper (default, contact decided at the sites) or "
+                        "continuum (exact between the sites: no force jumps)")
+    s.add_argument("--wlf", nargs=3, type=float, metavar=("C1", "C2", "TREF"),
+                   help="WLF viscosity law log10 a_T = -C1 (T - TREF)/(C2 + T - TREF), C2 and "
+                        "TREF in K (instead of the activation law)")
+    s.add_argument("--save", metavar="STATE.npz", help="write the state (site arrays, inputs, "
+                   "material, provenance) for mdrflash.load_state / fem-reference state")
     s.add_argument("--json", action="store_true", help="print one JSON object (list for 2-D)")
     s.set_defaults(func=_cmd_slide)
 

@@ -91,6 +91,17 @@ class SlideResult:
         measured from site ``i+1`` towards site ``i`` (NaN where there is none).
     contact_measure : ndarray or None
         Continuum scheme: contact length of each segment [m].
+    power : str
+        Site power model of the solve (``"paper"`` or ``"dissipated"``).
+    profile : ndarray
+        The profile ``z`` [m] that was solved (this row).
+    material : Material
+        The material of the solve.
+    inputs : dict
+        Keyword arguments that re-create the solve: ``slide(profile, dx, material,
+        **inputs)`` (the target force of this row, in newtons).
+    provenance : dict or None
+        Provenance of a state read back with :func:`mdrflash.load_state`.
     """
 
     mu: float
@@ -112,7 +123,7 @@ class SlideResult:
     velocity: float
     dx: float
     isothermal: bool
-    power_model: str
+    power: str
     w: np.ndarray = field(repr=False)
     f: np.ndarray = field(repr=False)
     contact: np.ndarray = field(repr=False)
@@ -128,6 +139,15 @@ class SlideResult:
     scheme: str = "paper"
     contact_part: np.ndarray | None = field(default=None, repr=False)
     contact_measure: np.ndarray | None = field(default=None, repr=False)
+    profile: np.ndarray | None = field(default=None, repr=False)
+    material: Material | None = field(default=None, repr=False)
+    inputs: dict = field(default_factory=dict, repr=False)
+    provenance: dict | None = field(default=None, repr=False)
+
+    def save(self, path):
+        """Write this state to ``path`` (``.npz``): :func:`mdrflash.save_state`."""
+        from .state import save_state
+        return save_state(self, path)
 
     @property
     def status_message(self):
@@ -415,10 +435,22 @@ def site_power(w, f, contact, tau, k, dt, model):
     return np.where(contact, pc, free)
 
 
+def _inputs(ctx, FN, z0):
+    """Keyword arguments of :func:`slide` that re-create a row's solve."""
+    d = dict(velocity=ctx.v0, isothermal=not ctx.thermal, power=ctx.power, scheme=ctx.scheme,
+             elastic_term="trapezoid" if ctx.trap == 1.0 else "paper", rtol=ctx.rtol)
+    if FN is None:
+        d["indentation"] = float(z0)
+    else:
+        d["normal_force"] = float(FN)
+    return d
+
+
 def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T, theta,
             nc, contact_length, rms, cs, dT_mean, dT_flash, residual, released, part, measure):
     """Assemble a :class:`SlideResult` (status, residuals, failure handling)."""
     n = z.shape[0]
+    inputs = _inputs(ctx, FN, z0)
     if T is None:
         dT_mean = dT_flash = residual = None
     else:
@@ -448,11 +480,11 @@ def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, ta
         Fbar=float(F / (ctx.k * h)) if h > 0 else float("nan"),
         force_residual=None if force_res is None else float(force_res), n_clipped=ncl,
         converged=bool(ok), status=status, iterations=passes, velocity=ctx.v0, dx=ctx.dx,
-        isothermal=not ctx.thermal, power_model=ctx.power, w=w, f=f, contact=contact, p=p,
+        isothermal=not ctx.thermal, power=ctx.power, w=w, f=f, contact=contact, p=p,
         T=T, tau=tau, dT_mean=dT_mean, dT_flash=dT_flash, residual=residual,
         energy_residual=float(e_res), status_site=site, released_power=float(released),
-        scheme=ctx.scheme,
-        contact_part=part, contact_measure=measure)
+        scheme=ctx.scheme, contact_part=part, contact_measure=measure, profile=z,
+        material=ctx.material, inputs=inputs)
 
 
 # --------------------------------------------------------------------------------------

@@ -223,3 +223,28 @@ def test_measured_bad_input_exit2_one_line(tmp_path, xy_scan, capsys, args, word
     code, _, err = run([a.format(**paths) for a in args], capsys)
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and word in lines[0] and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+def test_slide_json_always_has_contact_length_and_energy_residual(zfile, capsys, scheme):
+    """Every --json carries the contact measure and the energy residual, isothermal too, and
+    says which scheme produced the numbers (equal to the API's)."""
+    code, out, _ = run(["slide", "--profile", str(zfile)] + SLIDE +
+                       ["--vbar", "0.1", "--Fbar", "0.5", "--isothermal", "--scheme", scheme,
+                        "--json"], capsys)
+    assert code == 0
+    d = json.loads(out)
+    assert {"contact_length", "energy_residual", "released_power", "scheme"} <= set(d)
+    r = m.slide(np.load(zfile), 2e-6, m.Material(1e6, 1e4), vbar=0.1, Fbar=0.5, scheme=scheme)
+    assert d["scheme"] == scheme
+    assert d["contact_length"] == pytest.approx(r.contact_length, rel=1e-15)
+    assert d["energy_residual"] == pytest.approx(r.energy_residual, rel=1e-12)
+
+
+@pytest.mark.parametrize("extra,word", [(["--scheme", "foo"], "scheme"),
+                                         (["--scheme", "continuum", "--elastic-term", "paper"],
+                                          "elastic_term")])
+def test_slide_bad_scheme_exit2_one_line(zfile, capsys, extra, word):
+    code, _, err = run(["slide", "--profile", str(zfile)] + SLIDE +
+                       ["--vbar", "1", "--Fbar", "1", "--isothermal"] + extra, capsys)
+    assert code == 2 and word in err and len(err.strip().splitlines()) == 1

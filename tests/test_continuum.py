@@ -261,3 +261,26 @@ def test_bad_scheme_and_options():
         m.slide(z, DX, mat(), vbar=1, Fbar=1, scheme="foo")
     with pytest.raises(m.ParameterError, match="elastic_term"):
         m.slide(z, DX, mat(), vbar=1, Fbar=1, scheme="continuum", elastic_term="paper")
+
+
+def test_scheme_as_a_sweep_axis():
+    """``scheme`` is a sweep axis (TOML list): its coordinate is in the dataset, each entry
+    equals the direct solve, and any entry re-runs alone bit for bit."""
+    from mdrflash import sweep as sw
+    cfg = sw.SweepConfig.from_dict({
+        "surface": {"n": 256, "dx": DX, "rms_height": H_RMS, "hurst": [0.7], "realisations": 3,
+                    "seed": 2},
+        "material": {"shear_modulus": 1e6, "viscosity": 1e4, "lambda_star": 1e-6},
+        "solver": {"scheme": ["paper", "continuum"]},
+        "axes": {"vbar": [0.1, 3.0], "Fbar": [0.5]}})
+    ds = sw.run_sweep(cfg, progress=False)
+    assert "scheme" in ds.dims and list(ds["scheme"].values) == ["paper", "continuum"]
+    Z = m.self_affine_profiles(256, DX, H_RMS, 0.7, 3, seed=2)
+    for scheme in ("paper", "continuum"):
+        direct = m.slide(Z, DX, mat(1e-6), vbar=3.0, Fbar=0.5, scheme=scheme, isothermal=False,
+                         strict=False)
+        got = ds["contact_length"].sel(hurst=0.7, vbar=3.0, Fbar=0.5, scheme=scheme).values
+        assert np.array_equal(got, [r.contact_length for r in direct])
+        one = sw.run_point(cfg, hurst=0.7, vbar=0.1, Fbar=0.5, realisation=1, scheme=scheme)
+        assert one["mu"] == float(ds["mu"].sel(hurst=0.7, vbar=0.1, Fbar=0.5, scheme=scheme,
+                                               realisation=1))
