@@ -344,6 +344,71 @@ def state_summary_batch(Z, dx, W, Fo, C, Theta, tau0, vl, k, dt, dissipated, tem
         out[r, 6] = rel
 
 
+@njit(cache=True, nogil=True)
+def prepare_rows(Z, dx, slopes, ms, h):
+    """One pass over the rows of a batch: ``slopes[r, i] = (z_i - z_{i+1})/dx``, ``ms[r]`` the
+    first index of the largest height, ``h[r]`` the RMS height about the row's mean. Returns
+    the number of heights that are not finite (the caller refuses the profile then)."""
+    nr, n = Z.shape
+    bad = 0
+    for r in range(nr):
+        row = Z[r]
+        total = 0.0
+        best = -np.inf
+        mi = 0
+        for i in range(n):
+            v = row[i]
+            if not (abs(v) < np.inf):
+                bad += 1
+            total += v
+            if v > best:
+                best = v
+                mi = i
+            j = i + 1 if i + 1 < n else 0
+            slopes[r, i] = (v - row[j]) / dx
+        mean = total / n
+        q = 0.0
+        for i in range(n):
+            d = row[i] - mean
+            q += d * d
+        h[r] = math.sqrt(q / n)
+        ms[r] = mi
+    return bad
+
+
+@njit(cache=True, nogil=True)
+def solve_force_batch_summary(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W, Fo, C, out,
+                              dx, tau0, vl, dt, dissipated, temps, inv_2lam_dx, T0, Pw, Tau, Tt,
+                              summ):
+    """:func:`solve_force_batch` with the isothermal :func:`state_summary_batch` of each row
+    right after its solve (its arrays are still in cache): one compiled call per batch."""
+    th0 = np.empty(0)
+    for r in range(Z.shape[0]):
+        z0, F, Fx, ncl, passes, st = solve_force(Z[r], slopes[r], ms[r], e, tdt, k, trap,
+                                                 FN[r], rtol, maxit)
+        ring_state(Z[r], z0, ms[r], e, tdt, k, trap, W[r], Fo[r], C[r])
+        out[r, 0] = z0
+        out[r, 1] = F
+        out[r, 2] = Fx
+        out[r, 3] = ncl
+        out[r, 4] = passes
+        out[r, 5] = st
+        nc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, W[r], Fo[r], C[r], th0, tau0, vl,
+                                                   k, dt, dissipated, temps, inv_2lam_dx, T0,
+                                                   Pw[r], Tau[r], Tt[r])
+        rel = 0.0
+        for i in range(Z.shape[1]):
+            if not C[r, i]:
+                rel += Pw[r, i]
+        summ[r, 0] = nc
+        summ[r, 1] = rms
+        summ[r, 2] = cs
+        summ[r, 3] = dTm
+        summ[r, 4] = dTf
+        summ[r, 5] = res
+        summ[r, 6] = rel
+
+
 # --------------------------------------------------------------------------------------
 # thermal coupling
 # --------------------------------------------------------------------------------------
@@ -623,16 +688,19 @@ def _store_free(i, wi, si, th, w, s, c, f, theta):
 
 
 @njit(cache=True, nogil=True)
-def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
+def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c,
                  probe=-1):
     """One exact steady pass at fixed ``z0`` with every site at its own temperature.
 
-    ``theta`` holds the warm start on entry and the self-consistent θ on exit; ``s`` gets
+    ``cth_k_dt`` is the coupling ``k/(dt C T0)`` of a uniform site conductance ``C``; if
+    ``Kc`` is not empty, site ``i`` has ``Kc[i]`` instead (a per-site conductance, e.g. the
+    Péclet-aware one of contact sites). ``theta`` holds the warm start on entry and the self-consistent θ on exit; ``s`` gets
     the total derivative ``dw/dz0`` (thermal feedback included). At site ``probe`` (if
     ``>= 0``) both branch margins of :func:`_margins` are evaluated as well. Returns
     ``(F, dF/dz0, Fx, n_clipped, status, bad_site, margin_contact, margin_free)``.
     """
     n = z.shape[0]
+    per_site = Kc.shape[0] == n
     F = 0.0
     dF = 0.0
     Fx = 0.0
@@ -674,11 +742,14 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
         if i < 0:
             i = n - 1
         di = z[i] + z0
+        Ki = Kc[i] if per_site else cth_k_dt
         if i == probe:
-            mc, mf = _margins(di, wu, theta[i], x0, vl, cth_k_dt, paper)
+            mc, mf = _margins(di, wu, theta[i], x0, vl, Ki, paper)
         u2 = wu * wu
         if u2 < 1e-290:
             u2 = 0.0  # below 1e-145 m: keep u² out of subnormal (slow) arithmetic
+        if Ki != cth_k_dt:
+            u2 = np.inf  # the series below are for the uniform coupling
         if u2 <= u2_cold and di <= 0.0:
             # heating changes e by less than 1e-17: e = e0 to rounding, the chain is one
             # product as in the isothermal pass (θ still carries its O(c) rise)
@@ -697,13 +768,13 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
                                      1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3)), w, s, c, f,
                                      theta)
                 continue
-        th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, vl, cth_k_dt, paper)
+        th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, vl, Ki, paper)
         if st != 0 and status == 0:
             status = st
             bad = i
         theta[i] = th
         if contact:
-            fi, dfi = _contact_thermal(di, wu, su, th, ph, x0, vl, cth_k_dt, paper, k, trap)
+            fi, dfi = _contact_thermal(di, wu, su, th, ph, x0, vl, Ki, paper, k, trap)
             if fi < 0.0:
                 fi = 0.0
                 dfi = 0.0
@@ -720,19 +791,20 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
         else:
             # free: θ - 1 - c (1 - e²) = 0 with c = cth k u²/(2 dt), w = e u, e = exp(-x0/φ)
             q = x0 / (ph * ph) * _dphi(th, ph, vl)  # d(x0/φ)/dθ = -q
-            cc = cth_k_dt * wu * wu * 0.5
+            cc = Ki * wu * wu * 0.5
             den = 1.0 + cc * e * e * 2.0 * q
             # den <= 0 only outside the monotone range of the site equation; the slope is a
             # Newton aid (the search is bracketed), so drop the feedback term there
-            dth = cth_k_dt * wu * su * (1.0 - e * e) / den if den > 1e-12 else 0.0
+            dth = Ki * wu * su * (1.0 - e * e) / den if den > 1e-12 else 0.0
             wu, su = _store_free(i, e * wu, e * su + wu * e * q * dth, th, w, s, c, f, theta)
-    _, a, b = _site_coefficients(dm, wu, x0, cth_k_dt, paper)
+    Km = Kc[m] if per_site else cth_k_dt
+    _, a, b = _site_coefficients(dm, wu, x0, Km, paper)
     th, ph, ok = _root_contact(a, b, vl, theta[m])
     if not ok and status == 0:
         status = ST_NO_TEMPERATURE
         bad = m
     theta[m] = th
-    fi, dfi = _contact_thermal(dm, wu, su, th, ph, x0, vl, cth_k_dt, paper, k, trap)
+    fi, dfi = _contact_thermal(dm, wu, su, th, ph, x0, vl, Km, paper, k, trap)
     if fi < 0.0:
         fi = 0.0
         dfi = 0.0
@@ -755,7 +827,7 @@ def _branch_margin(contact, mc, mf):
 
 
 @njit(cache=True, nogil=True)
-def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, zc, zi, probe, known_i, mci, mfi,
+def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, zc, zi, probe, known_i, mci, mfi,
           f_stop, theta, w, s, f, c):
     """Edge of a window of indentations without a self-consistent thermal state.
 
@@ -776,7 +848,7 @@ def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, zc, zi, probe, known_i,
     its branch at ``z_c`` (True: contact).
     """
     passes = 1
-    r = thermal_pass(z, slope, zc, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
+    r = thermal_pass(z, slope, zc, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c,
                      probe)
     Fc = r[0]
     mcc, mfc = r[6], r[7]
@@ -784,7 +856,7 @@ def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, zc, zi, probe, known_i,
     pc = probe
     pi = probe if known_i else -2
     if not known_i:
-        r = thermal_pass(z, slope, zi, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
+        r = thermal_pass(z, slope, zi, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c,
                          probe)
         passes += 1
         if r[5] == probe:
@@ -813,7 +885,7 @@ def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, zc, zi, probe, known_i,
             width_ref = hi - lo
         if x <= lo or x >= hi:
             break
-        r = thermal_pass(z, slope, x, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s, f, c,
+        r = thermal_pass(z, slope, x, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c,
                          probe)
         passes += 1
         if r[4] == 0:
@@ -848,7 +920,7 @@ def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, zc, zi, probe, known_i,
 
 
 @njit(cache=True, nogil=True)
-def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_start, rtol,
+def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_start, rtol,
                         maxit, theta, w, s, f, c):
     """Force control of the self-consistent thermal state.
 
@@ -870,7 +942,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
     Flo = 0.0
     z0 = z0_start
     F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt,
-                                                   paper, theta, w, s, f, c)
+                                                   Kc, paper, theta, w, s, f, c)
     probe = -1
     passes = 1
     if st == ST_NO_TEMPERATURE:
@@ -906,7 +978,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
             z0 = lo if FN - Flo < Fhi - FN else hi
             probe = bad
             F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, vl,
-                                                           cth_k_dt, paper, theta, w, s, f, c,
+                                                           cth_k_dt, Kc, paper, theta, w, s, f, c,
                                                            probe)
             passes += 1
             if st == 0:
@@ -924,7 +996,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
         z0 = znew
         probe = bad  # margins of the last failing site, for the edge search
         F, dF, Fx, ncl, st, bad, mc, mf = thermal_pass(z, slope, z0, m, k, trap, x0, vl,
-                                                       cth_k_dt, paper, theta, w, s, f, c,
+                                                       cth_k_dt, Kc, paper, theta, w, s, f, c,
                                                        probe)
         passes += 1
         if st == ST_NO_TEMPERATURE:
@@ -939,7 +1011,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
     bad_star = bad
     Fstar = F
     known = probe == bad_star and probe >= 0
-    za, Fa, zai, extra, mca, mfa, br_lo, _ = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt,
+    za, Fa, zai, extra, mca, mfa, br_lo, _ = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc,
                                                    paper, lo_c, zstar, bad_star, known, mc,
                                                    mf, np.inf, theta, w, s, f, c)
     passes += extra
@@ -952,7 +1024,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
         # of the probe's other-branch margin (which changes sign at the upper edge), with
         # steps at least doubling so that the search always ends
         if not known:
-            r = thermal_pass(z, slope, zstar, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
+            r = thermal_pass(z, slope, zstar, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s,
                              f, c, bad_star)
             passes += 1
             mc, mf = r[6], r[7]
@@ -969,7 +1041,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
                 if ze > z_in and 1.5 * (ze - z_in) > step:
                     step = 1.5 * (ze - z_in)
             cand = z_in + step
-            r = thermal_pass(z, slope, cand, m, k, trap, x0, vl, cth_k_dt, paper, theta, w, s,
+            r = thermal_pass(z, slope, cand, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s,
                              f, c, probe_up)
             passes += 1
             if r[4] == 0:
@@ -990,7 +1062,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
         probe_up = bad_star
         known_up = known
     if hi_c < np.inf and not pruned:
-        zb, Fb, _, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, paper,
+        zb, Fb, _, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper,
                                                   hi_c, zbi, probe_up, known_up and
                                                   zbi == zstar, mc, mf, f_stop, theta, w, s,
                                                   f, c)
@@ -1009,7 +1081,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, paper, FN, z0_st
     dz = 4.0 * 2.220446049250313e-16 * (abs(zfin) + abs(zstar - lo_c))
     for _ in range(40):
         F, dF, Fx, ncl, st, bad, _, _ = thermal_pass(z, slope, zfin, m, k, trap, x0, vl,
-                                                     cth_k_dt, paper, theta, w, s, f, c)
+                                                     cth_k_dt, Kc, paper, theta, w, s, f, c)
         passes += 1
         if st == 0:
             return zfin, F, Fx, ncl, passes, ST_THERMAL_JUMP, bad_star

@@ -827,6 +827,35 @@ def solve_force_batch(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo,
 
 
 @njit(cache=True, nogil=True)
+def solve_force_batch_summary(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo, Po,
+                              So, out, dx, tau0, vl, pscale, inv_C, T0, temps, Tau, Pw, Tt,
+                              summ):
+    """:func:`solve_force_batch` with the isothermal :func:`state_summary` of each row right
+    after its solve (its arrays are still in cache): one compiled call per batch."""
+    th0 = np.empty(0)
+    for r in range(Z.shape[0]):
+        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit)
+        _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, W[r], Fo[r], C[r],
+                                     Lo[r], Po[r], So[r], paper)
+        out[r, 0] = z0
+        out[r, 1] = F
+        out[r, 2] = Fx
+        out[r, 3] = Et
+        out[r, 4] = passes
+        out[r, 5] = st if st != 0 else st2
+        nc, lc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, C[r], Lo[r], Po[r], th0,
+                                                       tau0, vl, pscale, inv_C, T0, temps,
+                                                       Tau[r], Pw[r], Tt[r])
+        summ[r, 0] = nc
+        summ[r, 1] = lc
+        summ[r, 2] = rms
+        summ[r, 3] = cs
+        summ[r, 4] = dTm
+        summ[r, 5] = dTf
+        summ[r, 6] = res
+
+
+@njit(cache=True, nogil=True)
 def state_summary_batch(Z, dx, C, Lo, Po, Theta, tau0, vl, pscale, inv_C, T0, temps, Tau, Pw,
                         Tt, out):
     """:func:`state_summary` for every row; ``Theta``/``Tt`` may have zero columns.

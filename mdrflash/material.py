@@ -24,6 +24,7 @@ from . import paper
 from .errors import ParameterError, check_finite_positive
 
 VISCOSITY_LAWS = ("activation", "wlf")
+PARTITIONS = ("series", "parallel")
 #: defaults: the paper's T0 [K] and Ũ (a 30 K rise halves η at 300 K; Popov, quoted there)
 DEFAULT_T0 = paper.T0
 DEFAULT_ACTIVATION = paper.ACTIVATION
@@ -45,8 +46,20 @@ class Material:
     lambda_star : float, optional
         Effective thermal conductivity λ* [W/(m K)] of the pair, > 0; ``inf`` means no heating.
     lambda_elastomer, lambda_rigid : float, optional
-        Conductivities [W/(m K)] of the two bodies, combined in series; ``lambda_rigid = inf``
-        (a perfectly conducting counter body) is allowed. Exclusive with ``lambda_star``.
+        Conductivities [W/(m K)] of the two bodies, combined by ``partition``;
+        ``lambda_rigid = inf`` (a perfectly conducting counter body) is allowed. Exclusive
+        with ``lambda_star``.
+    partition : {"series", "parallel"}
+        How the bodies share the heat (docs: model/heat-3d). ``"series"`` (default, Eq. 37,
+        the reproduction): ``1/λ* = 1/λ_elastomer + 1/λ_rigid``, the conductance of a
+        passage through the contact; with only ``lambda_star`` given it is the elastomer's.
+        ``"parallel"``: frictional heat is generated at the interface and leaves into both
+        bodies at the interface temperature, ``λ* = λ_elastomer + λ_rigid`` (needs
+        ``lambda_elastomer``; ``lambda_rigid = inf`` then means no temperature rise).
+    diffusivity : float, optional
+        Thermal diffusivity κ = λ/(ρ c) [m²/s] of the elastomer, > 0: the Péclet number
+        ``Pe = v0 a/(2κ)`` of a contact of half-width ``a``, used by
+        ``slide(..., conductance="peclet")``.
     T0 : float
         Reference (bulk) temperature [K], > 0.
     activation : float
@@ -74,6 +87,8 @@ class Material:
     wlf_c1: float | None = None
     wlf_c2: float | None = None
     T_ref: float | None = None
+    partition: str = "series"
+    diffusivity: float | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -95,7 +110,17 @@ class Material:
             lr = _conductivity("lambda_rigid", math.inf if self.lambda_rigid is None else self.lambda_rigid)
             set_(self, "lambda_elastomer", le)
             set_(self, "lambda_rigid", lr)
-            set_(self, "lambda_star", series_conductivity(le, lr))
+            if self.partition == "parallel":
+                set_(self, "lambda_star", le + lr)
+            else:
+                set_(self, "lambda_star", series_conductivity(le, lr))
+        if self.partition not in PARTITIONS:
+            raise ParameterError(f"partition must be one of {PARTITIONS}, got {self.partition!r}")
+        if self.partition == "parallel" and self.lambda_elastomer is None:
+            raise ParameterError("partition='parallel' needs lambda_elastomer and lambda_rigid "
+                                 "(the two bodies' conductivities, in (0, inf]), not lambda_star")
+        if self.diffusivity is not None:
+            set_(self, "diffusivity", check_finite_positive("diffusivity", self.diffusivity))
         if self.viscosity_law not in VISCOSITY_LAWS:
             raise ParameterError(f"viscosity_law must be one of {VISCOSITY_LAWS}, "
                                  f"got {self.viscosity_law!r}")
@@ -182,19 +207,43 @@ class Material:
         the viscosity factor, which the linearised full-contact estimate (Eq. 56) uses."""
         return self.viscosity_law_tuple()[5]
 
-    def with_(self, **changes):
-        """A copy with some fields changed (re-validated)."""
+    def to_dict(self):
+        """The constructor's arguments (``Material(**m.to_dict()) == m``): ``lambda_star`` is
+        left out when it was derived from ``lambda_elastomer``/``lambda_rigid``."""
         from dataclasses import asdict
         d = asdict(self)
+        if d["lambda_elastomer"] is not None:
+            d["lambda_star"] = None
+        return d
+
+    def with_(self, **changes):
+        """A copy with some fields changed (re-validated)."""
+        d = self.to_dict()
         if "lambda_star" in changes:
             d["lambda_elastomer"] = d["lambda_rigid"] = None
         elif "lambda_elastomer" in changes or "lambda_rigid" in changes:
             d["lambda_star"] = None
-        elif d["lambda_elastomer"] is not None:
-            d["lambda_star"] = None
         d.update(changes)
         return Material(**d)
 
+    def contact_conductivity(self, factor=1.0):
+        """Effective conductivity λ_eff [W/(m K)] of a site whose elastomer side conducts
+        ``factor`` times its conductance at rest (the Péclet factor ``g >= 1`` of its contact):
+        series ``1/(1/(g λ_elastomer) + 1/λ_rigid)`` (``g λ*`` when only ``lambda_star`` is
+        given), parallel ``g λ_elastomer + λ_rigid``. ``factor = 1`` gives ``lambda_star``.
+        Array in, array out."""
+        import numpy as np
+        if self.lambda_star is None:
+            raise ParameterError("contact_conductivity needs a conductivity (lambda_star or "
+                                 "lambda_elastomer)")
+        g = np.asarray(factor, dtype=float)
+        if self.lambda_elastomer is None:
+            out = g * self.lambda_star
+        elif self.partition == "parallel":
+            out = g * self.lambda_elastomer + self.lambda_rigid
+        else:
+            out = 1.0 / (1.0 / (g * self.lambda_elastomer) + 1.0 / self.lambda_rigid)
+        return float(out) if out.ndim == 0 else out
 
 def activation_law_tuple(activation):
     """Kernel tuple (:meth:`Material.viscosity_law_tuple`) of the activation law with

@@ -189,8 +189,6 @@ def _as_profile(profile):
         raise ParameterError(f"profile must have n >= 2 sites, got n={z.shape[-1]}")
     if z.ndim == 2 and z.shape[0] < 1:
         raise ParameterError("a 2-D profile must have at least one row")
-    if not np.all(np.isfinite(z)):
-        raise ParameterError("profile must be finite (no NaN or inf heights)")
     return np.ascontiguousarray(z)
 
 
@@ -273,7 +271,12 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
         v0 = vb * dx / tau0
     k = material.stiffness(dx)
     rows = z if z.ndim == 2 else z[None, :]
-    h = np.sqrt(np.mean((rows - rows.mean(axis=1, keepdims=True)) ** 2, axis=1))
+    nr, n = rows.shape
+    slopes = np.empty((nr, n))
+    ms = np.empty(nr, dtype=np.int64)
+    h = np.empty(nr)
+    if kernels.prepare_rows(rows, dx, slopes, ms, h):
+        raise ParameterError("profile must be finite (no NaN or inf heights)")
     mode = _one_of(("normal_force", "Fbar", "indentation"), (normal_force, Fbar, indentation))
     if mode == "normal_force":
         FN = np.full(len(rows), check_finite_positive("normal_force", normal_force))
@@ -298,7 +301,7 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
                    trap=1.0 if elastic_term == "trapezoid" else 0.0, rtol=rtol, strict=strict,
                    thermal=thermal_solve, scheme=scheme)
     solve = _solve_rows if scheme == "paper" else _solve_rows_continuum
-    results = solve(rows, h, FN, None if FN is not None else z0_given, ctx)
+    results = solve(rows, slopes, ms, h, FN, None if FN is not None else z0_given, ctx)
     return results if z.ndim == 2 else results[0]
 
 
@@ -322,10 +325,8 @@ class _Context:
         return self.dx / self.v0
 
 
-def _solve_rows(rows, h, FN, z0_given, ctx):
+def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
     nr, n = rows.shape
-    slopes = np.ascontiguousarray(rows - np.roll(rows, -1, axis=1)) / ctx.dx
-    ms = np.argmax(rows, axis=1).astype(np.int64)
     x0 = 1.0 / ctx.vbar  # dt/τ0
     e = math.exp(-x0)
     tdt = ctx.vbar  # τ0/dt
@@ -334,23 +335,6 @@ def _solve_rows(rows, h, FN, z0_given, ctx):
     Fo = np.empty((nr, n))
     C = np.empty((nr, n), dtype=np.bool_)
     out = np.empty((nr, 6))
-    if FN is not None:
-        kernels.solve_force_batch(rows, slopes, ms, e, tdt, ctx.k, ctx.trap, FN, ctx.rtol,
-                                  MAX_PASSES, W, Fo, C, out)
-    else:
-        for r in range(nr):
-            F, _, Fx, ncl = kernels.ring_sums(rows[r], slopes[r], z0_given, ms[r], e, tdt,
-                                              ctx.k, ctx.trap)
-            kernels.ring_state(rows[r], z0_given, ms[r], e, tdt, ctx.k, ctx.trap, W[r], Fo[r],
-                               C[r])
-            out[r] = (z0_given, F, Fx, ncl, 1, kernels.ST_OK)
-    Theta = np.empty((nr, n if ctx.thermal else 0))
-    bad = np.full(nr, -1)
-    if ctx.thermal:
-        for r in range(nr):
-            out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r],
-                                          None if FN is None else FN[r], ctx, W[r], S[r],
-                                          Fo[r], C[r], Theta[r])
     mat = ctx.material
     lam = mat.lambda_star
     temps = lam is not None
@@ -358,11 +342,35 @@ def _solve_rows(rows, h, FN, z0_given, ctx):
     Tau = np.empty((nr, n))
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
-    kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0,
-                                mat.viscosity_law_tuple(), ctx.k, ctx.dt,
-                                ctx.power == "dissipated", temps,
-                                1.0 / (2.0 * lam * ctx.dx) if temps else 0.0, mat.T0, Pw, Tau,
-                                Tt, summ)
+    vl = mat.viscosity_law_tuple()
+    inv_2lam_dx = 1.0 / (2.0 * lam * ctx.dx) if temps else 0.0
+    Theta = np.empty((nr, n if ctx.thermal else 0))
+    bad = np.full(nr, -1)
+    if FN is not None and not ctx.thermal:
+        # the common case: solve, state and summary of every row in one compiled call
+        kernels.solve_force_batch_summary(rows, slopes, ms, e, tdt, ctx.k, ctx.trap, FN,
+                                          ctx.rtol, MAX_PASSES, W, Fo, C, out, ctx.dx,
+                                          ctx.tau0, vl, ctx.dt, ctx.power == "dissipated",
+                                          temps, inv_2lam_dx, mat.T0, Pw, Tau, Tt, summ)
+    else:
+        if FN is not None:
+            kernels.solve_force_batch(rows, slopes, ms, e, tdt, ctx.k, ctx.trap, FN, ctx.rtol,
+                                      MAX_PASSES, W, Fo, C, out)
+        else:
+            for r in range(nr):
+                F, _, Fx, ncl = kernels.ring_sums(rows[r], slopes[r], z0_given, ms[r], e, tdt,
+                                                  ctx.k, ctx.trap)
+                kernels.ring_state(rows[r], z0_given, ms[r], e, tdt, ctx.k, ctx.trap, W[r],
+                                   Fo[r], C[r])
+                out[r] = (z0_given, F, Fx, ncl, 1, kernels.ST_OK)
+        if ctx.thermal:
+            for r in range(nr):
+                out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r],
+                                              None if FN is None else FN[r], ctx, W[r], S[r],
+                                              Fo[r], C[r], Theta[r])
+        kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0, vl, ctx.k,
+                                    ctx.dt, ctx.power == "dissipated", temps, inv_2lam_dx,
+                                    mat.T0, Pw, Tau, Tt, summ)
     results = []
     for r in range(nr):
         z0, F, Fx, ncl, passes, st = out[r]
@@ -385,17 +393,18 @@ def _thermal_row(z, slope, m, out_iso, FN, ctx, w, s, f, c, theta):
     x0 = 1.0 / ctx.vbar
     paper = ctx.power == "paper"
     vl = mat.viscosity_law_tuple()
+    Kc = np.empty(0)
     z0_iso, passes_iso = out_iso[0], out_iso[4]
     # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
     kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated", cth,
                        _warm_start_max(mat), theta)
     if FN is None:
         F, _, Fx, ncl, st, bad, _, _ = kernels.thermal_pass(
-            z, slope, z0_iso, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, paper, theta,
+            z, slope, z0_iso, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, theta,
             w, s, f, c)
         return (z0_iso, F, Fx, ncl, passes_iso + 1, st), bad
     z0, F, Fx, ncl, passes, st, bad = kernels.solve_force_thermal(
-        z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, paper, FN, z0_iso,
+        z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_iso,
         ctx.rtol, MAX_PASSES, theta, w, s, f, c)
     return (z0, F, Fx, ncl, passes_iso + passes, st), bad
 
@@ -491,11 +500,9 @@ def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, ta
 # continuum scheme (§8)
 # --------------------------------------------------------------------------------------
 
-def _solve_rows_continuum(rows, h, FN, z0_given, ctx):
+def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
     KC = kernels_continuum
     nr, n = rows.shape
-    slopes = np.ascontiguousarray(rows - np.roll(rows, -1, axis=1)) / ctx.dx
-    ms = np.argmax(rows, axis=1).astype(np.int64)
     t = ctx.vbar  # τ0/dt
     paper = ctx.power == "paper"
     W = np.empty((nr, n))
@@ -505,32 +512,38 @@ def _solve_rows_continuum(rows, h, FN, z0_given, ctx):
     Po = np.empty((nr, n))
     So = np.empty((nr, n, 2))
     out = np.empty((nr, 6))
-    if FN is not None:
-        KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES, W,
-                             Fo, C, Lo, Po, So, out)
-    else:
-        for r in range(nr):
-            F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
-                                            W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
-            out[r] = (z0_given, F, Fx, Et, 1, st)
     mat = ctx.material
     pscale = ctx.k / ctx.dt
     temps = mat.lambda_star is not None
     inv_C = np.array([1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0])
+    vl = mat.viscosity_law_tuple()
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
-    if ctx.thermal:
-        for r in range(nr):
-            out[r], bad[r] = _thermal_row_continuum(
-                rows[r], slopes[r], ms[r], out[r], None if FN is None else FN[r], ctx, W[r],
-                Fo[r], C[r], Lo[r], Po[r], So[r], inv_C, Theta[r])
     Tau = np.empty((nr, n))
     Pw = np.empty((nr, n))
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
-    KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0,
-                           mat.viscosity_law_tuple(), pscale, inv_C, mat.T0, temps, Tau, Pw,
-                           Tt, summ)
+    if FN is not None and not ctx.thermal:
+        # the common case: solve, state and summary of every row in one compiled call
+        KC.solve_force_batch_summary(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol,
+                                     MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
+                                     vl, pscale, inv_C, mat.T0, temps, Tau, Pw, Tt, summ)
+    else:
+        if FN is not None:
+            KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES,
+                                 W, Fo, C, Lo, Po, So, out)
+        else:
+            for r in range(nr):
+                F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
+                                                W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
+                out[r] = (z0_given, F, Fx, Et, 1, st)
+        if ctx.thermal:
+            for r in range(nr):
+                out[r], bad[r] = _thermal_row_continuum(
+                    rows[r], slopes[r], ms[r], out[r], None if FN is None else FN[r], ctx,
+                    W[r], Fo[r], C[r], Lo[r], Po[r], So[r], inv_C, Theta[r])
+        KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, inv_C,
+                               mat.T0, temps, Tau, Pw, Tt, summ)
     So *= ctx.dx
     Lo *= ctx.dx
     results = []

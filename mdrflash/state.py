@@ -61,7 +61,7 @@ def save_state(result, path, *, parameters=None, timings=None):
     scalars["status"] = int(result.status)
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION,
             "mdrflash_version": package_version(), "dx": result.dx,
-            "material": dataclasses.asdict(result.material), "inputs": dict(result.inputs),
+            "material": result.material.to_dict(), "inputs": dict(result.inputs),
             "scalars": scalars, "provenance": provenance(parameters, timings)}
     arrays["meta"] = np.array(dumps(meta))
 
