@@ -4,7 +4,7 @@ Targets at default settings (issue 4):
 
 * isothermal disk at Pe = 0 within 0.5% of ``4 a lambda`` (Weber);
 * uniform-flux disk: mean temperature within 1% of the exact integral
-  (:func:`fem_reference.analytic.flux_disk_mean_temperature`) at
+  (:func:`fem_reference.analytic.uniform_flux_mean_temperature`) at
   Pe in {0, 0.5, 1, 2, 5};
 * each case in at most 60 s on a 2-core machine.
 
@@ -43,7 +43,7 @@ CASES = [
 def _error(bc: str, pe: float, result) -> float:
     if bc == "isothermal":
         return result.conductance_ratio - 1.0
-    return result.mean_temperature_scaled / analytic.flux_disk_mean_temperature(pe) - 1.0
+    return result.mean_temperature_scaled / analytic.uniform_flux_mean_temperature(pe) - 1.0
 
 def run(extra_refine: int = 0) -> dict:
     """Run every case; return rows and the pass/fail summary of the default-settings targets."""

@@ -53,9 +53,7 @@ __all__ = [
     "isothermal_disk_flux_density",
     "winkler_heat_flow",
     "uniform_flux_centre_temperature",
-    "uniform_flux_mean_temperature",
     "uniform_flux_edge_temperature",
-    "uniform_flux_surface_temperature",
     "parabolic_profile",
     "parabolic_profile_derivative",
     "mdr_transform",
@@ -64,15 +62,15 @@ __all__ = [
     "parabolic_profile_heat_flow",
     "moving_point_source_temperature",
     "moving_point_source_scaled",
-    "flux_disk_surface_temperature",
-    "flux_disk_temperature",
-    "flux_disk_mean_temperature",
-    "flux_disk_mean_temperature_fourier",
-    "flux_disk_max_temperature",
-    "flux_disk_mean_temperature_high_peclet",
-    "flux_disk_max_temperature_high_peclet",
-    "flux_disk_mean_temperature_tian_kennedy",
-    "flux_disk_max_temperature_tian_kennedy",
+    "uniform_flux_surface_temperature",
+    "uniform_flux_temperature",
+    "uniform_flux_mean_temperature",
+    "uniform_flux_mean_temperature_fourier",
+    "uniform_flux_max_temperature",
+    "uniform_flux_mean_temperature_high_peclet",
+    "uniform_flux_max_temperature_high_peclet",
+    "uniform_flux_mean_temperature_tian_kennedy",
+    "uniform_flux_max_temperature_tian_kennedy",
     "conductance_ratio_small_peclet",
     "conductance_ratio_high_peclet",
 ]
@@ -268,44 +266,19 @@ def isothermal_disk_flux_density(r, radius: float = 1.0, conductivity: float = 1
     return np.where((r >= 0) & (r < a), q, np.nan)
 
 
-def uniform_flux_centre_temperature(radius: float, conductivity: float, q: float) -> float:
-    """Centre temperature of a uniformly heated disk, Pe = 0: ``q a / lambda`` [K]."""
+def _flux_scale(radius: float, conductivity: float, q: float) -> float:
+    """``q a / lambda`` [K], the temperature unit of the uniformly heated disk."""
     return float(q) * _positive("radius", radius) / _positive("conductivity", conductivity)
 
 
-def uniform_flux_mean_temperature(radius: float, conductivity: float, q: float) -> float:
-    """Mean temperature of a uniformly heated disk, Pe = 0: ``8 q a / (3 pi lambda)`` [K]."""
-    return 8.0 * float(q) * _positive("radius", radius) / (3.0 * np.pi * _positive("conductivity", conductivity))
+def uniform_flux_centre_temperature(*, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
+    """Centre temperature of a uniformly heated disk, Pe = 0: ``q a / lambda`` [K]."""
+    return _flux_scale(radius, conductivity, q)
 
 
-def uniform_flux_edge_temperature(radius: float, conductivity: float, q: float) -> float:
+def uniform_flux_edge_temperature(*, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Rim temperature of a uniformly heated disk, Pe = 0: ``2 q a / (pi lambda)`` [K]."""
-    return 2.0 * float(q) * _positive("radius", radius) / (np.pi * _positive("conductivity", conductivity))
-
-
-def uniform_flux_surface_temperature(r, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0):
-    """Surface temperature of a uniformly heated disk at Pe = 0, ``r <= a``.
-
-    ``T(r) = (2 q a / (pi lambda)) E(r/a)`` with ``E`` the complete elliptic
-    integral of the second kind of modulus ``r/a``.
-
-    Parameters
-    ----------
-    r : array_like
-        Radius [m], ``0 <= r <= a``.
-    radius, conductivity, q : float
-        ``a`` [m], ``lambda`` [W m^-1 K^-1], flux [W m^-2].
-
-    Returns
-    -------
-    ndarray
-        Temperature rise [K].
-    """
-    a = _positive("radius", radius)
-    r = np.asarray(r, dtype=float)
-    if np.any(r < 0) or np.any(r > a * (1 + 1e-12)):
-        raise ValueError("r must lie in [0, radius]")
-    return 2.0 * q * a / (np.pi * conductivity) * special.ellipe(np.minimum((r / a) ** 2, 1.0))
+    return 2.0 / np.pi * _flux_scale(radius, conductivity, q)
 
 
 # --------------------------------------------------------------------------- MDR transfer rule
@@ -508,38 +481,53 @@ def _surface_temperature_integrand(phi, px, py, pe):
     return rho_max * _exprel_neg(pe * rho_max * (1.0 + c))
 
 
-def flux_disk_surface_temperature(x, y, peclet: float, n_angle: int | None = None):
-    """Surface temperature of a uniformly heated disk at any Pe (exact Green's-function integral).
+def uniform_flux_surface_temperature(x, y=0.0, peclet: float = 0.0, n_angle: int | None = None, *,
+                                     radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0):
+    """Surface temperature of a uniformly heated disk at any Pe [K].
 
-    The disk ``x^2 + y^2 < 1`` (units of ``a``) carries a uniform flux ``q`` into
-    the body; integrating Eq. 33 over it in polar coordinates ``(rho, phi)``
-    centred on the field point ``P`` removes the ``1/R`` singularity and the
-    ``rho`` integral is elementary:
+    At Pe = 0 the closed form ``T = (2 q a/(pi lambda)) E(r/a)`` (``E`` the complete
+    elliptic integral of the second kind of modulus ``r/a``). For Pe > 0 the exact
+    Green's-function integral of Eq. 33 over the disk ``x^2 + y^2 < a^2`` in polar
+    coordinates ``(rho, phi)`` centred on the field point ``P`` (:func:`_uniform_flux_polar`):
+    the ``1/R`` singularity drops out and the ``rho`` integral is elementary,
 
-    ``T(P) = (1/2 pi) int_0^{2 pi} rho_max E(Pe rho_max (1 + cos phi)) d phi``,
-    ``E(s) = (1 - exp(-s))/s``, ``rho_max(phi)`` the distance from ``P`` to the
-    rim along ``phi``. At Pe = 0 this is ``(2/pi) E_2(|P|)`` (elliptic).
+    ``T(P) = (q a/lambda) (1/2 pi) int_0^{2 pi} rho_max E(Pe rho_max (1 + cos phi)) d phi``,
+    ``E(s) = (1 - exp(-s))/s``, ``rho_max(phi)`` the distance from ``P`` to the rim along
+    ``phi`` (lengths in units of ``a``).
 
     Parameters
     ----------
     x, y : array_like
-        Field point on the disk [units of a], ``x^2 + y^2 <= 1``.
+        Field point on the disk [m], ``x^2 + y^2 <= a^2`` (material streams along +x).
     peclet : float
         ``Pe = v0 a/(2 kappa)``.
     n_angle : int, optional
-        If given, a ``n_angle``-point periodic trapezoidal rule (vectorised,
+        Pe > 0: a ``n_angle``-point periodic trapezoidal rule (vectorised,
         spectrally accurate inside the disk); default adaptive quadrature
         (``scipy.integrate.quad``) point by point.
+    radius, conductivity, q : float
+        ``a`` [m], ``lambda`` [W m^-1 K^-1], flux [W m^-2]; the defaults give the
+        scaled temperature (units of ``q a/lambda``, lengths in ``a``).
 
     Returns
     -------
     ndarray
-        Temperature in units of ``q a / lambda``.
+        Temperature rise [K].
     """
     pe = _peclet(peclet)
-    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    a = _positive("radius", radius)
+    scale = _flux_scale(radius, conductivity, q)
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=float) / a, np.asarray(y, dtype=float) / a)
     if np.any(x * x + y * y > 1.0 + 1e-12):
-        raise ValueError("field point must lie on the disk, x^2 + y^2 <= 1")
+        raise ValueError("field point must lie on the disk, x^2 + y^2 <= radius^2")
+    if pe == 0.0:
+        return scale * 2.0 / np.pi * special.ellipe(np.minimum(x * x + y * y, 1.0))
+    return scale * _uniform_flux_polar(x, y, pe, n_angle)
+
+
+def _uniform_flux_polar(x, y, pe: float, n_angle: int | None = None):
+    """The polar Green's-function quadrature of :func:`uniform_flux_surface_temperature` (scaled, any Pe)."""
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     if n_angle is not None:
         phi = 2.0 * np.pi * np.arange(n_angle) / n_angle
         vals = _surface_temperature_integrand(phi, x[..., None], y[..., None], pe)
@@ -555,30 +543,35 @@ def flux_disk_surface_temperature(x, y, peclet: float, n_angle: int | None = Non
     return out
 
 
-def flux_disk_temperature(x, y, z, peclet: float, n_r: int = 48, n_theta: int = 128):
+def uniform_flux_temperature(x, y, z, peclet: float, n_r: int = 48, n_theta: int = 128, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0):
     """Temperature of the uniformly heated disk anywhere at least ``a/4`` away from the disk.
 
     Direct Gauss-Legendre (radius) times trapezoidal (angle) quadrature of Eq. 33
     over the disk, ``T = (1/2 pi) int_disk exp(Pe (d_x - |d|)) / |d| dA'`` with
     ``d = P - X'``; the integrand is smooth at such distances. Use it for the
-    far field; on the disk use :func:`flux_disk_surface_temperature`.
+    far field; on the disk use :func:`uniform_flux_surface_temperature`.
 
     Parameters
     ----------
     x, y, z : array_like
-        Field point [units of a], ``z <= 0``, distance to the disk ``>= 1/4``.
+        Field point [m], ``z <= 0``, distance to the disk ``>= a/4``.
     peclet : float
         ``Pe``.
     n_r, n_theta : int
         Quadrature nodes in radius and angle.
+    radius, conductivity, q : float
+        ``a`` [m], ``lambda`` [W m^-1 K^-1], flux [W m^-2]; the defaults give the
+        scaled value (units of ``q a/lambda``, lengths in ``a``).
 
     Returns
     -------
     ndarray
-        Temperature in units of ``q a / lambda``.
+        Temperature rise [K].
     """
     pe = _peclet(peclet)
-    x, y, z = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in (x, y, z)))
+    a = _positive("radius", radius)
+    scale = _flux_scale(radius, conductivity, q)
+    x, y, z = np.broadcast_arrays(*(np.asarray(c, dtype=float) / a for c in (x, y, z)))
     if np.any(z > 0):
         raise ValueError("z must be <= 0 (the body)")
     rxy = np.hypot(x, y)
@@ -594,7 +587,7 @@ def flux_disk_temperature(x, y, z, peclet: float, n_r: int = 48, n_theta: int = 
     ws = (wr[:, None] * np.full(n_theta, 2.0 * np.pi / n_theta)).ravel()
     dx = x[..., None] - xs
     d = np.sqrt(dx**2 + (y[..., None] - ys) ** 2 + z[..., None] ** 2)
-    return np.sum(np.exp(pe * (dx - d)) / d * ws, axis=-1) / (2.0 * np.pi)
+    return scale * np.sum(np.exp(pe * (dx - d)) / d * ws, axis=-1) / (2.0 * np.pi)
 
 
 def _overlap_area(s):
@@ -603,7 +596,7 @@ def _overlap_area(s):
     return 2.0 * np.arccos(s / 2.0) - 0.5 * s * np.sqrt(4.0 - s * s)
 
 
-def flux_disk_mean_temperature(peclet: float, n_quad: int = 200) -> float:
+def uniform_flux_mean_temperature(peclet: float = 0.0, n_quad: int = 200, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Mean surface temperature of a uniformly heated disk at any Pe (real-space exact integral).
 
     Averaging the Green's function over source and field points gives the
@@ -621,19 +614,25 @@ def flux_disk_mean_temperature(peclet: float, n_quad: int = 200) -> float:
     n_quad : int
         Gauss-Legendre nodes (the integrand is smooth except for a
         ``(2 - s)^(3/2)`` end point behaviour, handled by ``s = 2 - 2 t^2``).
+    radius, conductivity, q : float
+        ``a`` [m], ``lambda`` [W m^-1 K^-1], flux [W m^-2]; the defaults give the
+        scaled value (units of ``q a/lambda``).
 
     Returns
     -------
     float
-        ``T_mean`` in units of ``q a / lambda``.
+        ``T_mean`` [K]; exactly ``8 q a/(3 pi lambda)`` at Pe = 0.
     """
     pe = _peclet(peclet)
+    scale = _flux_scale(radius, conductivity, q)
+    if pe == 0.0:
+        return 8.0 / (3.0 * np.pi) * scale
     t, w = np.polynomial.legendre.leggauss(n_quad)
     t = 0.5 * (t + 1.0)
     w = 0.5 * w
     s = 2.0 - 2.0 * t * t  # ds = -4 t dt
     f = _overlap_area(s) * special.i0e(pe * s) * 4.0 * t
-    return float(np.sum(f * w) / np.pi)
+    return float(scale * np.sum(f * w) / np.pi)
 
 
 def _psi(c: np.ndarray, n_panels: int = 24, n_gl: int = 12) -> np.ndarray:
@@ -648,7 +647,7 @@ def _psi(c: np.ndarray, n_panels: int = 24, n_gl: int = 12) -> np.ndarray:
     return np.sum(np.real(z ** -0.5) * wphi, axis=-1)
 
 
-def flux_disk_mean_temperature_fourier(peclet: float, k_max: float | None = None, panels_per_unit: int = 2) -> float:
+def uniform_flux_mean_temperature_fourier(peclet: float, k_max: float | None = None, panels_per_unit: int = 2, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Mean surface temperature of a uniformly heated disk at any Pe (Fourier-space integral).
 
     With ``T_hat = q_hat / gamma``, ``gamma = sqrt(k^2 + 2 i Pe k_x)`` and
@@ -657,7 +656,7 @@ def flux_disk_mean_temperature_fourier(peclet: float, k_max: float | None = None
     ``T_mean = 8/(3 pi) + (4/pi) int_0^inf J1(k)^2/k^2 [psi(2 Pe/k) - pi/2] dk``,
     ``psi(c) = int_0^{pi/2} Re (1 + i c sin phi)^(-1/2) d phi``,
 
-    in units of ``q a / lambda``. Independent of :func:`flux_disk_mean_temperature`
+    in units of ``q a / lambda``. Independent of :func:`uniform_flux_mean_temperature`
     (spectral instead of real space); the bracket decays like ``(Pe/k)^2``, so
     truncation at ``k_max`` costs ``O(Pe^2 / k_max^4)``.
 
@@ -671,14 +670,19 @@ def flux_disk_mean_temperature_fourier(peclet: float, k_max: float | None = None
     panels_per_unit : int
         Gauss-Legendre panels (12 nodes each) per unit of ``k``.
 
+    radius, conductivity, q : float
+        ``a`` [m], ``lambda`` [W m^-1 K^-1], flux [W m^-2]; the defaults give the
+        scaled value (units of ``q a/lambda``).
+
     Returns
     -------
     float
-        ``T_mean`` in units of ``q a / lambda``.
+        ``T_mean`` [K].
     """
     pe = _peclet(peclet)
+    scale = _flux_scale(radius, conductivity, q)
     if pe == 0.0:
-        return 8.0 / (3.0 * np.pi)
+        return 8.0 / (3.0 * np.pi) * scale
     if k_max is None:
         k_max = 400.0 * max(1.0, np.sqrt(pe / 5.0))
     n_panels = int(np.ceil(k_max * panels_per_unit))
@@ -692,33 +696,38 @@ def flux_disk_mean_temperature_fourier(peclet: float, k_max: float | None = None
     wk = (0.5 * (hi - lo) * gw).ravel()
     bracket = _psi(2.0 * pe / k) - 0.5 * np.pi
     j1k = special.j1(k) / k
-    return float(8.0 / (3.0 * np.pi) + 4.0 / np.pi * np.sum(j1k * j1k * bracket * wk))
+    return float(scale * (8.0 / (3.0 * np.pi) + 4.0 / np.pi * np.sum(j1k * j1k * bracket * wk)))
 
 
-def flux_disk_max_temperature(peclet: float, return_position: bool = False):
+def uniform_flux_max_temperature(peclet: float = 0.0, return_position: bool = False, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0):
     """Maximum surface temperature of a uniformly heated disk at any Pe.
 
     By symmetry the maximum lies on the centre line ``y = 0``; at Pe = 0 it is
     the centre value 1, for Pe > 0 it moves downstream (``x > 0``) towards the
     trailing edge. Found with a bounded scalar maximisation of
-    :func:`flux_disk_surface_temperature` (adaptive quadrature).
+    :func:`uniform_flux_surface_temperature` (adaptive quadrature).
 
     Parameters
     ----------
     peclet : float
         ``Pe``.
     return_position : bool
-        Also return the position ``x`` [units of a] of the maximum.
+        Also return the position ``x`` [m] of the maximum.
+    radius, conductivity, q : float
+        ``a`` [m], ``lambda`` [W m^-1 K^-1], flux [W m^-2]; the defaults give the
+        scaled value (units of ``q a/lambda``, lengths in ``a``).
 
     Returns
     -------
     float or (float, float)
-        ``T_max`` in units of ``q a / lambda`` (and its ``x``).
+        ``T_max`` [K] (and its ``x`` [m]).
     """
     pe = _peclet(peclet)
+    a = _positive("radius", radius)
+    scale = _flux_scale(radius, conductivity, q)
     if pe == 0.0:
-        return (1.0, 0.0) if return_position else 1.0
-    f = lambda x: -float(flux_disk_surface_temperature(x, 0.0, pe)[()])  # noqa: E731
+        return (scale, 0.0) if return_position else scale
+    f = lambda x: -float(_uniform_flux_polar(x, 0.0, pe)[()])  # noqa: E731
     res = optimize.minimize_scalar(f, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-7})
     if not res.success:
         raise RuntimeError(f"maximisation of the surface temperature did not converge at Pe={pe}")
@@ -727,10 +736,10 @@ def flux_disk_max_temperature(peclet: float, return_position: bool = False):
     t_edge = -f(1.0)
     if t_edge > t_max:
         t_max, x_max = t_edge, 1.0
-    return (t_max, x_max) if return_position else t_max
+    return (scale * t_max, a * x_max) if return_position else scale * t_max
 
 
-def flux_disk_mean_temperature_high_peclet(peclet: float) -> float:
+def uniform_flux_mean_temperature_high_peclet(peclet: float, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Jaeger-type high-Pe asymptote of the uniform-flux disk's mean temperature.
 
     Each surface strip at ``y`` is heated for ``(x + sqrt(1-y^2)) a / v0``
@@ -739,16 +748,16 @@ def flux_disk_mean_temperature_high_peclet(peclet: float) -> float:
     ``= 1.2205 / sqrt(pi Pe)`` [units of q a/lambda].
     """
     pe = _peclet(peclet)
-    return 8.0 / (3.0 * np.pi) * special.beta(0.5, 1.75) / np.sqrt(np.pi * pe)
+    return _flux_scale(radius, conductivity, q) * 8.0 / (3.0 * np.pi) * special.beta(0.5, 1.75) / np.sqrt(np.pi * pe)
 
 
-def flux_disk_max_temperature_high_peclet(peclet: float) -> float:
+def uniform_flux_max_temperature_high_peclet(peclet: float, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Jaeger-type high-Pe asymptote of the maximum (trailing edge): ``2 / sqrt(pi Pe)`` [q a/lambda]."""
     pe = _peclet(peclet)
-    return 2.0 / np.sqrt(np.pi * pe)
+    return _flux_scale(radius, conductivity, q) * 2.0 / np.sqrt(np.pi * pe)
 
 
-def flux_disk_mean_temperature_tian_kennedy(peclet: float) -> float:
+def uniform_flux_mean_temperature_tian_kennedy(peclet: float, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Tian-Kennedy-style interpolation of the mean temperature, ``A / sqrt(pi (c + Pe))``.
 
     ``A = (8/(3 pi)) B(1/2, 7/4)`` is the high-Pe coefficient and ``c`` is set so
@@ -759,16 +768,16 @@ def flux_disk_mean_temperature_tian_kennedy(peclet: float) -> float:
     pe = _peclet(peclet)
     A = 8.0 / (3.0 * np.pi) * special.beta(0.5, 1.75)
     c = (A / (8.0 / (3.0 * np.pi))) ** 2 / np.pi
-    return A / np.sqrt(np.pi * (c + pe))
+    return _flux_scale(radius, conductivity, q) * A / np.sqrt(np.pi * (c + pe))
 
 
-def flux_disk_max_temperature_tian_kennedy(peclet: float) -> float:
+def uniform_flux_max_temperature_tian_kennedy(peclet: float, *, radius: float = 1.0, conductivity: float = 1.0, q: float = 1.0) -> float:
     """Tian-Kennedy-style interpolation of the maximum, ``2 / sqrt(pi (4/pi + Pe))`` [q a/lambda].
 
-    Exact at Pe = 0 (centre value 1) and at Pe -> inf (:func:`flux_disk_max_temperature_high_peclet`).
+    Exact at Pe = 0 (centre value 1) and at Pe -> inf (:func:`uniform_flux_max_temperature_high_peclet`).
     """
     pe = _peclet(peclet)
-    return 2.0 / np.sqrt(np.pi * (4.0 / np.pi + pe))
+    return _flux_scale(radius, conductivity, q) * 2.0 / np.sqrt(np.pi * (4.0 / np.pi + pe))
 
 
 def conductance_ratio_small_peclet(peclet: float) -> float:
@@ -781,7 +790,7 @@ def conductance_ratio_small_peclet(peclet: float) -> float:
     ``Delta T + Q Pe/(2 pi lambda a)`` above its surroundings and
     ``Q = 4 a lambda Delta T (1 + 2 Pe/pi + O(Pe^2))``. The same argument gives
     ``d T_mean/d Pe = -1/2`` for the uniform-flux disk, which the exact integral
-    :func:`flux_disk_mean_temperature` confirms.
+    :func:`uniform_flux_mean_temperature` confirms.
     """
     return 1.0 + 2.0 * _peclet(peclet) / np.pi
 

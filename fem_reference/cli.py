@@ -99,7 +99,7 @@ def _run(args) -> dict:
         from fem_reference.crosscheck import DEFAULT_PECLETS, winkler_crosscheck
 
         table = winkler_crosscheck(
-            pecletes=tuple(args.peclets) if args.peclets else DEFAULT_PECLETS,
+            peclets=tuple(args.peclets) if args.peclets else DEFAULT_PECLETS,
             refine=args.refine,
             locate=not args.no_locate,
         )

@@ -35,6 +35,9 @@ __all__ = [
     "observed_order",
     "convergence_study",
     "domain_size_study",
+    "TABLE_PECLETS",
+    "richardson",
+    "conductance_table",
 ]
 
 DEFAULT_PECLETS = (0.0, 0.01, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0)
@@ -72,7 +75,7 @@ def _ratio_3d(pe, refine, base_cells, outer_radius):
 
 
 def winkler_crosscheck(
-    pecletes=DEFAULT_PECLETS,
+    peclets=DEFAULT_PECLETS,
     refine: int = 0,
     base_cells: int | None = None,
     outer_radius: float | None = None,
@@ -91,7 +94,7 @@ def winkler_crosscheck(
 
     Parameters
     ----------
-    pecletes : sequence of float
+    peclets : sequence of float
         Peclet numbers ``v0 a/(2 kappa)``; 0 is added if missing.
     refine : int
         Refinement level of the 3D mesh.
@@ -115,7 +118,7 @@ def winkler_crosscheck(
         ``reference``, ``provenance``.
     """
     start = time.perf_counter()
-    pes = sorted({solve._check_peclet(p) for p in pecletes} | {0.0})
+    pes = sorted({solve._check_peclet(p) for p in peclets} | {0.0})
     for tol in tolerances:
         if not 0 < float(tol) < 1:
             raise ValueError(f"tolerances must lie in (0, 1), got {tol!r}")
@@ -172,7 +175,7 @@ def winkler_crosscheck(
         "limit_search": extra,
     }
     params = {
-        "pecletes": pes,
+        "peclets": pes,
         "refine": refine,
         "base_cells": base_cells if base_cells is not None else fmesh.N_NU_3D,
         "outer_radius": results[0.0].outer_radius,
@@ -214,7 +217,7 @@ def _quantity(bc, peclet, result):
     if bc == "isothermal":
         return result.conductance_ratio, (1.0 if peclet == 0 else None)
     if bc == "flux":
-        return result.mean_temperature_scaled, analytic.flux_disk_mean_temperature(peclet)
+        return result.mean_temperature_scaled, analytic.uniform_flux_mean_temperature(peclet)
     if bc == "profile":
         return result.heat_flow_scaled, (4.0 / 3.0 if peclet == 0 else None)
     if bc == "two-body":
@@ -354,3 +357,99 @@ def domain_size_study(
     prov = provenance(params)
     prov["seconds"] = time.perf_counter() - start
     return {"rows": rows, "decay_exponent": decay, **prov}
+
+
+#: Peclet numbers of the isothermal-disk conductance table (mdrflash.conduction.CONDUCTANCE_TABLE)
+TABLE_PECLETS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+
+
+def richardson(values, ratio: float = np.sqrt(2.0), order_bounds=(1.0, 2.5), default_order: float = 1.8) -> dict:
+    """Richardson extrapolation of three results on meshes refined by ``ratio``.
+
+    The observed order ``p = log((v1 - v0)/(v2 - v1))/log(ratio)`` is used when the
+    differences have the same sign and ``p`` lies within ``order_bounds``; otherwise
+    ``default_order`` (the order measured on the isothermal disk, 1.76-1.84) and
+    ``order_used = "default"``.
+
+    Parameters
+    ----------
+    values : sequence of 3 float
+        Coarse, medium, fine.
+    ratio : float
+        Refinement ratio of the cell size between levels.
+
+    Returns
+    -------
+    dict
+        ``extrapolated``, ``order``, ``order_used`` (``"observed"`` or ``"default"``),
+        ``error_estimate`` (extrapolated minus finest).
+    """
+    v0, v1, v2 = (float(v) for v in values)
+    d1, d2 = v1 - v0, v2 - v1
+    order, used = default_order, "default"
+    if d1 != 0 and d2 != 0 and d1 * d2 > 0:
+        p = float(np.log(d1 / d2) / np.log(ratio))
+        if order_bounds[0] <= p <= order_bounds[1]:
+            order, used = p, "observed"
+    ext = v2 + d2 / (ratio**order - 1.0)
+    return {"extrapolated": ext, "order": order, "order_used": used, "error_estimate": ext - v2}
+
+
+def conductance_table(peclets=TABLE_PECLETS, refines=(0, 1, 2), base_cells: int | None = None) -> dict:
+    """The moving isothermal disk's conductance ``g_iso(Pe) = Q/(4 a lambda Delta T)``, Richardson-extrapolated.
+
+    For every Pe the 3D problem is solved on three meshes (``refine`` levels, cell
+    size ratio ``sqrt(2)``; above ``solve.BOUNDARY_LAYER_PECLET`` the meshes get
+    the boundary-layer subdivision of :func:`fem_reference.solve.boundary_layer_first_step`).
+    Two extrapolations: of the raw ratio, and of the ratio divided by the same mesh's
+    Pe = 0 value (``corrected``, which removes the discretisation error shared with
+    Pe = 0; exact value 1 at Pe = 0). The table of ``mdrflash.conduction`` is the
+    extrapolated corrected ratio.
+
+    Parameters
+    ----------
+    peclets : sequence of float
+        Pe values in ``(0, PECLET_MAX]``.
+    refines : sequence of 3 int
+        Refinement levels.
+    base_cells : int, optional
+        Cells per quarter turn at ``refine = 0`` (default ``mesh.N_NU_3D``).
+
+    Returns
+    -------
+    dict
+        ``rows`` (peclet, raw per level, corrected per level, extrapolated raw and
+        corrected, orders, dofs, seconds), ``pe0`` (the Pe = 0 rows and the raw
+        extrapolation's deviation from 1), provenance.
+    """
+    refines = [int(k) for k in refines]
+    if len(refines) != 3:
+        raise ValueError(f"refines needs exactly 3 levels, got {refines!r}")
+    start = time.perf_counter()
+    pe0 = [solve.disk("isothermal", peclet=0.0, method="3d", refine=k, base_cells=base_cells) for k in refines]
+    g0 = [r.conductance_ratio for r in pe0]
+    rows = []
+    for pe in peclets:
+        pe = solve._check_peclet(pe)
+        if pe == 0:
+            continue
+        res = []
+        for k in refines:
+            res.append(solve.disk("isothermal", peclet=pe, refine=k, base_cells=base_cells))
+            solve.clear_cache()
+        raw = [r.conductance_ratio for r in res]
+        cor = [g / g_0 for g, g_0 in zip(raw, g0)]
+        ext_raw = richardson(raw)
+        ext_cor = richardson(cor)
+        rows.append({"peclet": pe, "raw": raw, "corrected": cor,
+                     "extrapolated_raw": ext_raw["extrapolated"], "order_raw": ext_raw["order"],
+                     "extrapolated": ext_cor["extrapolated"], "order": ext_cor["order"],
+                     "order_used": ext_cor["order_used"], "error_estimate": ext_cor["error_estimate"],
+                     "mu_first": solve.boundary_layer_first_step(pe),
+                     "dofs": [r.dofs for r in res], "seconds": [r.seconds for r in res]})
+    ext0 = richardson(g0)
+    params = {"peclets": list(peclets), "refines": refines, "base_cells": base_cells or fmesh.N_NU_3D}
+    prov = provenance(params)
+    prov["seconds"] = time.perf_counter() - start
+    return {"rows": rows, "pe0": {"raw": g0, "extrapolated": ext0["extrapolated"], "order": ext0["order"],
+                                  "dofs": [r.dofs for r in pe0]}, **prov}

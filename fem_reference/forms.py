@@ -64,6 +64,8 @@ __all__ = [
     "robin_moving_source",
     "flux_load",
     "supg_tau",
+    "PolynomialRadialFlux",
+    "radial_hat_loads",
 ]
 
 
@@ -155,3 +157,74 @@ def supg_tau(basis: skfem.CellBasis, peclet: float) -> np.ndarray:
     xi = np.where(pe_h > 1e-3, 1.0 / np.tanh(np.maximum(pe_h, 1e-3)) - 1.0 / np.maximum(pe_h, 1e-3), pe_h / 3.0)
     tau = h_b / (2.0 * b) * xi
     return np.repeat(tau[:, None], nqp, axis=1)
+
+
+# --- axisymmetric fluxes on the disk, integrated exactly against hat functions in r ---
+
+
+class PolynomialRadialFlux:
+    """Axisymmetric flux ``q(rho) = sum_n c_n rho^n`` on the disk, ``rho = r/a`` (exact moments).
+
+    Implements the radial-flux protocol of :func:`fem_reference.solve.disk`
+    (``bc="radial-flux"``): ``flux_moments(rho0, rho1) -> (m1, m2)`` with
+    ``m_n = int_{rho0}^{rho1} q(rho) rho^n d rho``.
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        ``c_0, c_1, ...`` [W m^-2]; ``[q]`` is the uniform flux ``q``.
+    """
+
+    def __init__(self, coefficients):
+        self.coefficients = np.asarray(coefficients, dtype=float)
+        if self.coefficients.ndim != 1 or self.coefficients.size == 0 or not np.all(np.isfinite(self.coefficients)):
+            raise ValueError("coefficients must be a non-empty 1-D sequence of finite numbers")
+
+    def __call__(self, rho):
+        """``q(rho)`` [W m^-2]."""
+        return np.polynomial.polynomial.polyval(np.asarray(rho, dtype=float), self.coefficients)
+
+    def flux_moments(self, rho0, rho1):
+        """``(int q rho d rho, int q rho^2 d rho)`` over ``[rho0, rho1]``."""
+        rho0 = np.asarray(rho0, dtype=float)
+        rho1 = np.asarray(rho1, dtype=float)
+        out = []
+        for p in (1, 2):
+            m = np.zeros(np.broadcast(rho0, rho1).shape)
+            for n, c in enumerate(self.coefficients):
+                e = n + p + 1
+                m = m + c * (rho1**e - rho0**e) / e
+            out.append(m)
+        return out[0], out[1]
+
+
+def radial_hat_loads(rho: np.ndarray, radial_flux) -> np.ndarray:
+    """Loads ``A_j = int_0^1 q(rho) h_j(rho) rho d rho`` of the hat functions on the nodes ``rho``.
+
+    On ``[rho_j, rho_{j+1}]`` the hat of node ``j`` is ``(rho_{j+1} - rho)/d`` and that of
+    node ``j+1`` is ``(rho - rho_j)/d``, so each interval contributes
+    ``(rho_{j+1} m1 - m2)/d`` and ``(m2 - rho_j m1)/d`` with the flux's exact moments
+    ``m1, m2``: the load is exact whatever the flux's (integrable) singularities,
+    and ``sum_j A_j = int_0^1 q rho d rho``.
+
+    Parameters
+    ----------
+    rho : ndarray
+        Increasing radii of the disk nodes from the axis (``rho[0] = 0``) to the rim (``rho[-1] = 1``).
+    radial_flux : object
+        Provides ``flux_moments(rho0, rho1)`` (see :class:`PolynomialRadialFlux`).
+
+    Returns
+    -------
+    ndarray
+        ``A_j`` [units of q].
+    """
+    rho = np.asarray(rho, dtype=float)
+    if rho.ndim != 1 or rho.size < 2 or np.any(np.diff(rho) <= 0):
+        raise ValueError("rho must be an increasing 1-D array of at least two node radii")
+    m1, m2 = (np.asarray(m, dtype=float) for m in radial_flux.flux_moments(rho[:-1], rho[1:]))
+    d = np.diff(rho)
+    loads = np.zeros(rho.size)
+    loads[:-1] += (rho[1:] * m1 - m2) / d
+    loads[1:] += (m2 - rho[:-1] * m1) / d
+    return loads

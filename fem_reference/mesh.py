@@ -35,6 +35,12 @@ the cell size grows in proportion to the distance in the far field; the last
 ``mu`` step is stretched to end on the outer boundary, so meshes with
 different outer radii share their near field exactly.
 
+Thermal boundary layer (large Pe): with ``mu_first < 1`` the first ``mu`` cell
+is subdivided geometrically (ratio at most ``BL_GROWTH``), starting with a step
+``mu_first h``. The cells under the disk become flat (thin across the layer,
+``h`` along it), the shape a convection boundary layer of thickness
+``~a/sqrt(Pe)`` needs; the rest of the mesh is unchanged.
+
 Every cell of the ``(mu, nu)`` grid is cut into two triangles along the
 diagonal through its ``(i+1, j)`` and ``(i, j+1)`` corners; that diagonal
 passes through the focus in the edge cell, where the other diagonal would
@@ -62,6 +68,7 @@ __all__ = [
     "meridian_mesh",
     "two_body_meridian_mesh",
     "half_space_mesh_3d",
+    "disk_aligned_nu",
     "resolution",
 ]
 
@@ -74,6 +81,10 @@ MAX_N_NU_2D = 640
 MAX_N_NU_3D = 48
 #: grading length of the ``mu`` spacing, ``d(mu) = h (1 + mu/MU_C)``
 MU_C = 2.0
+#: largest ratio of successive ``mu`` steps inside a boundary-layer subdivision
+BL_GROWTH = 1.3
+#: ratio of successive distances of the graded lines around a disk-aligned line
+ALIGN_RATIO = 2.0
 
 
 def resolution(base: int, refine: int) -> int:
@@ -138,7 +149,61 @@ class MeridianGrid:
         return r, z
 
 
-def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C) -> MeridianGrid:
+def _boundary_layer_nodes(first: float, h: float, growth: float = BL_GROWTH) -> np.ndarray:
+    """``mu`` nodes ``0 < ... `` of geometric steps ``first, first q, ...`` that end with a step ``h``.
+
+    ``q <= growth`` is chosen so that the last step is exactly ``h``; returns
+    the nodes after ``0`` up to and including the end of the last step.
+    """
+    n = max(1, int(np.ceil(np.log(h / first) / np.log(growth))))
+    q = (h / first) ** (1.0 / n)
+    return np.cumsum(first * q ** np.arange(n + 1))
+
+
+def disk_aligned_nu(n_nu: int, radii, grading: int = 0) -> np.ndarray:
+    """``nu`` nodes over ``[0, pi/2]``: the uniform ones plus lines through given disk radii.
+
+    A line ``nu = arcsin(rho)`` puts disk nodes at ``r = rho a``: a step edge of a
+    piecewise-constant heat line density, where the disk temperature has a cusp
+    (PHYSICS.md §9), becomes a node. Uniform nodes closer than ``h/3`` to an added one
+    are dropped (no slivers). ``grading`` adds that many lines on either side of each
+    added one, at distances ``h/r, h/r^2, ...`` with ``r = ALIGN_RATIO`` (a local
+    geometric grading towards the cusp).
+
+    Parameters
+    ----------
+    n_nu : int
+        Uniform cells over the quarter turn (``h = (pi/2)/n_nu``).
+    radii : array_like
+        Disk radii in units of ``a``, in ``(0, 1)``.
+    grading : int
+        Extra lines on each side of each added line, ``>= 0``.
+
+    Returns
+    -------
+    ndarray
+        Increasing ``nu`` nodes, ``0`` and ``pi/2`` included.
+    """
+    h = 0.5 * np.pi / n_nu
+    uniform = np.linspace(0.0, 0.5 * np.pi, n_nu + 1)
+    rho = np.asarray(radii, dtype=float).ravel()
+    rho = rho[(rho > 0.0) & (rho < 1.0)]
+    if rho.size == 0:
+        return uniform
+    extra = np.arcsin(rho)
+    offsets = [h * ALIGN_RATIO ** -(k + 1) for k in range(int(grading))]
+    added = np.concatenate([extra] + [extra + o for o in offsets] + [extra - o for o in offsets])
+    added = np.unique(added[(added > 0.0) & (added < 0.5 * np.pi)])
+    # merge added lines that coincide to rounding (mirror copies of the same edge)
+    added = added[np.concatenate([[True], np.diff(added) > 1e-9 * h])]
+    dist = np.min(np.abs(uniform[:, None] - added[None, :]), axis=1)
+    keep = (dist >= h / 3.0) | (uniform == 0.0) | (uniform == 0.5 * np.pi)
+    nu = np.unique(np.concatenate([uniform[keep], added]))
+    return nu
+
+
+def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: float = 1.0,
+                  nu: np.ndarray | None = None) -> MeridianGrid:
     """Graded oblate-spheroidal grid with ``n_nu`` cells over a quarter turn.
 
     Parameters
@@ -150,6 +215,12 @@ def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C) -> Meridia
     mu_c : float
         Grading length: the ``mu`` spacing is ``h (1 + mu/mu_c)`` with
         ``h = (pi/2)/n_nu``.
+    mu_first : float
+        First ``mu`` step in units of ``h``, in ``(0, 1]``; below 1 the first
+        cell is subdivided geometrically (boundary layer, see module docstring).
+    nu : ndarray, optional
+        Explicit ``nu`` nodes (increasing, from 0 to pi/2), e.g. from
+        :func:`disk_aligned_nu`; default ``n_nu`` uniform cells.
 
     Returns
     -------
@@ -161,18 +232,30 @@ def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C) -> Meridia
         raise ValueError(f"outer_radius must be > 1 (in units of the contact radius), got {outer_radius}")
     if not mu_c > 0:
         raise ValueError(f"mu_c must be > 0, got {mu_c}")
+    if not (np.isfinite(mu_first) and 0.0 < mu_first <= 1.0):
+        raise ValueError(f"mu_first must be in (0, 1], got {mu_first}")
     h = 0.5 * np.pi / n_nu
     mu_max = float(np.arccosh(outer_radius))
     # d mu / ds = 1 + mu/mu_c with ds = h  ->  mu(s) = mu_c (exp(s/mu_c) - 1)
     s_max = mu_c * np.log1p(mu_max / mu_c)
     # steps of exactly h, the last one stretched or shrunk to end at mu_max, so that
     # meshes of different outer radius share their near field (domain-size studies)
-    n_mu = max(2, int(np.round(s_max / h)))
-    s = np.minimum(h * np.arange(n_mu + 1), s_max)
+    inner = np.zeros(1)
+    if mu_first < 1.0:  # geometric steps from mu_first h up to h, then the graded spacing
+        inner = np.concatenate([[0.0], _boundary_layer_nodes(mu_first * h, h)])
+    s0 = mu_c * np.log1p(inner[-1] / mu_c)
+    n_mu = max(2, int(np.round((s_max - s0) / h)))
+    s = np.minimum(s0 + h * np.arange(n_mu + 1), s_max)
     s[-1] = s_max
     mu = mu_c * np.expm1(s / mu_c)
     mu[-1] = mu_max
-    nu = np.linspace(0.0, 0.5 * np.pi, n_nu + 1)
+    mu = np.concatenate([inner[:-1], mu])
+    if nu is None:
+        nu = np.linspace(0.0, 0.5 * np.pi, n_nu + 1)
+    else:
+        nu = np.asarray(nu, dtype=float)
+        if nu.ndim != 1 or nu[0] != 0.0 or nu[-1] != 0.5 * np.pi or np.any(np.diff(nu) <= 0):
+            raise ValueError("nu must increase from 0 to pi/2")
     return MeridianGrid(mu=mu, nu=nu)
 
 
@@ -243,7 +326,8 @@ def _facets_with_nodes(mesh: skfem.Mesh, nodes: np.ndarray) -> np.ndarray:
     return bf[np.all(mask[mesh.facets[:, bf]], axis=0)]
 
 
-def meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float = MU_C) -> Mesh2D:
+def meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float = MU_C, mu_first: float = 1.0,
+                  nu: np.ndarray | None = None) -> Mesh2D:
     """Axisymmetric mesh of the body ``z < 0`` inside the outer spheroid.
 
     Parameters
@@ -254,13 +338,18 @@ def meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float =
         Equatorial radius ``R`` of the outer boundary [units of a].
     mu_c : float
         Grading length of the ``mu`` spacing (see module docstring).
+    mu_first : float
+        First ``mu`` step in units of the angular step (boundary-layer subdivision below 1).
+    nu : ndarray, optional
+        Explicit ``nu`` nodes (:func:`disk_aligned_nu`).
 
     Returns
     -------
     Mesh2D
     """
-    grid = meridian_grid(n_nu, outer_radius, mu_c)
+    grid = meridian_grid(n_nu, outer_radius, mu_c, mu_first, nu)
     n_mu, m = grid.mu.size - 1, grid.nu.size
+    n_nu = m - 1
     r, z = grid.rz()
     p = np.vstack([r.ravel(), z.ravel()])
     t = _orient(p, _grid_triangles(n_mu, n_nu))
@@ -281,7 +370,8 @@ def meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float =
     )
 
 
-def two_body_meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float = MU_C) -> Mesh2D:
+def two_body_meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float = MU_C, mu_first: float = 1.0,
+                           nu: np.ndarray | None = None) -> Mesh2D:
     """Axisymmetric mesh of two bodies, ``z < 0`` and ``z > 0``, joined only through the disk.
 
     The upper body is the mirror image of the lower one. The two share the
@@ -290,7 +380,7 @@ def two_body_meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c
 
     Parameters
     ----------
-    n_nu, outer_radius, mu_c
+    n_nu, outer_radius, mu_c, mu_first, nu
         As in :func:`meridian_mesh`.
 
     Returns
@@ -299,9 +389,10 @@ def two_body_meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c
         ``body`` is 1 for ``z < 0`` and 2 for ``z > 0``; ``outer_nodes_by_body``
         holds the outer-boundary nodes of each body.
     """
-    lower = meridian_mesh(n_nu, outer_radius, mu_c)
+    lower = meridian_mesh(n_nu, outer_radius, mu_c, mu_first, nu)
     grid = lower.grid
     n_mu, m = grid.mu.size - 1, grid.nu.size
+    n_nu = m - 1
     n1 = lower.mesh.nvertices
     ids1 = np.arange(n1).reshape(n_mu + 1, m)
     # upper copy: new nodes for i >= 1, shared disk nodes for i = 0
@@ -349,6 +440,13 @@ class Mesh3D:
         Boundary facets on the disk, the outer spheroid and the plane ``z = 0`` (disk included).
     surface_nodes : ndarray of int
         Nodes on the plane ``z = 0``.
+    grid_index : ndarray of int, shape (3, nnodes)
+        ``(i, j, k)`` of every node: its ``mu`` index, ``nu`` index and azimuthal
+        index (``phi = pi k/n_phi``; 0 for the merged axis nodes).
+    body : ndarray of int
+        Body index (1 or 2) of every element (all 1 for the half space).
+    outer_nodes_by_body : dict
+        Outer-boundary nodes of each body.
     """
 
     mesh: skfem.MeshTet
@@ -359,6 +457,9 @@ class Mesh3D:
     outer_facets: np.ndarray
     surface_facets: np.ndarray
     surface_nodes: np.ndarray
+    grid_index: np.ndarray = field(default=None, repr=False)
+    body: np.ndarray = field(default=None, repr=False)
+    outer_nodes_by_body: dict = field(default_factory=dict)
 
 
 def _split_prisms(v: np.ndarray) -> np.ndarray:
@@ -396,6 +497,8 @@ def half_space_mesh_3d(
     outer_radius: float = 12.0,
     n_phi: int | None = None,
     mu_c: float = MU_C,
+    mu_first: float = 1.0,
+    nu: np.ndarray | None = None,
 ) -> Mesh3D:
     """3D mesh of the half domain ``z < 0, y >= 0`` (mirror plane ``y = 0``).
 
@@ -410,17 +513,22 @@ def half_space_mesh_3d(
         angular step as in ``nu``).
     mu_c : float
         Grading length of the ``mu`` spacing.
+    mu_first : float
+        First ``mu`` step in units of the angular step (boundary-layer subdivision below 1).
+    nu : ndarray, optional
+        Explicit ``nu`` nodes (:func:`disk_aligned_nu`); ``n_phi`` still defaults to ``2 n_nu``.
 
     Returns
     -------
     Mesh3D
     """
-    grid = meridian_grid(n_nu, outer_radius, mu_c)
+    grid = meridian_grid(n_nu, outer_radius, mu_c, mu_first, nu)
     if n_phi is None:
         n_phi = 2 * n_nu
     if n_phi < 2:
         raise ValueError(f"n_phi must be >= 2, got {n_phi}")
     n_mu, m = grid.mu.size - 1, grid.nu.size
+    n_nu = m - 1
     r, z = grid.rz()
     phi = np.linspace(0.0, np.pi, n_phi + 1)
     nk = n_phi + 1
@@ -460,6 +568,7 @@ def half_space_mesh_3d(
 
     ij_i = np.repeat(i2d // m, nk)[keep_node]
     ij_j = np.repeat(i2d % m, nk)[keep_node]
+    ij_k = np.tile(np.arange(nk), (n_mu + 1) * m)[keep_node]
     nodes = np.arange(p.shape[1])
     disk_nodes = nodes[ij_i == 0]
     surface_nodes = nodes[(ij_i == 0) | (ij_j == m - 1)]
@@ -473,4 +582,7 @@ def half_space_mesh_3d(
         outer_facets=_facets_with_nodes(mesh, outer_nodes),
         surface_facets=_facets_with_nodes(mesh, surface_nodes),
         surface_nodes=surface_nodes,
+        grid_index=np.vstack([ij_i, ij_j, ij_k]),
+        body=np.ones(mesh.nelements, dtype=int),
+        outer_nodes_by_body={1: outer_nodes},
     )

@@ -47,10 +47,10 @@ def run(quick=False, *, workdir=None, workers=None):
     from fem_reference.crosscheck import winkler_crosscheck
     t0 = time.perf_counter()
     s = QUICK if quick else FULL
-    tab = winkler_crosscheck(pecletes=s["pecletes"], refine=0, base_cells=s["base_cells"],
+    tab = winkler_crosscheck(peclets=s["pecletes"], refine=0, base_cells=s["base_cells"],
                              locate=s["locate"])
     t1 = time.perf_counter()
-    sens = winkler_crosscheck(pecletes=s["sensitivity_pecletes"], refine=0,
+    sens = winkler_crosscheck(peclets=s["sensitivity_pecletes"], refine=0,
                               base_cells=s["sensitivity_base_cells"], locate=False)
     t2 = time.perf_counter()
     axi = solve.disk("isothermal", peclet=0.0)

@@ -43,7 +43,7 @@ def test_3d_convergence_order_at_rest():
 
 def test_flux_disk_mean_converges_to_the_exact_integral_at_second_order():
     study = C.convergence_study("flux", 1.0, refines=(0, 1, 2), base_cells=8)
-    assert study["exact"] == pytest.approx(A.flux_disk_mean_temperature_fourier(1.0), rel=1e-9)
+    assert study["exact"] == pytest.approx(A.uniform_flux_mean_temperature_fourier(1.0), rel=1e-9)
     assert 1.8 <= study["order"] <= 2.2
     assert abs(study["extrapolated"] / study["exact"] - 1) < 1e-4
 
@@ -51,15 +51,15 @@ def test_flux_disk_mean_converges_to_the_exact_integral_at_second_order():
 @pytest.mark.parametrize("pe", [0.5, 2.0, 5.0, 10.0])
 def test_flux_disk_against_exact_integral(pe):
     r = solved("flux", pe)
-    assert r.mean_temperature == pytest.approx(A.flux_disk_mean_temperature(pe), rel=8e-3)
-    assert r.max_temperature == pytest.approx(A.flux_disk_max_temperature(pe), rel=1e-2)
+    assert r.mean_temperature == pytest.approx(A.uniform_flux_mean_temperature(pe), rel=8e-3)
+    assert r.max_temperature == pytest.approx(A.uniform_flux_max_temperature(pe), rel=1e-2)
 
 
 def test_flux_disk_default_mesh_at_unit_peclet():
     r = S.disk("flux", peclet=1.0)
     assert r.dofs > 30000
-    assert r.mean_temperature == pytest.approx(A.flux_disk_mean_temperature(1.0), rel=5e-3)
-    assert r.max_temperature == pytest.approx(A.flux_disk_max_temperature(1.0), rel=5e-3)
+    assert r.mean_temperature == pytest.approx(A.uniform_flux_mean_temperature(1.0), rel=5e-3)
+    assert r.max_temperature == pytest.approx(A.uniform_flux_max_temperature(1.0), rel=5e-3)
     assert r.seconds < 60.0
 
 
@@ -70,7 +70,7 @@ def test_far_field_in_the_wake_follows_the_disk_integral_and_the_point_source():
     rho = np.linalg.norm(p, axis=0)
     wake = (rho > 3.0) & (rho < 6.0) & (pe * (rho - p[0]) < 1.0)
     assert np.count_nonzero(wake) > 50
-    exact = A.flux_disk_temperature(p[0, wake], p[1, wake], p[2, wake], pe)
+    exact = A.uniform_flux_temperature(p[0, wake], p[1, wake], p[2, wake], pe)
     rel = T[wake] / exact - 1
     assert np.sqrt(np.mean(rel**2)) < 0.04  # far-field cells are ~a across at this mesh
     # Eq. 33 with Q = q pi a^2: the disk differs from a point source by O(a/rho) in the wake
@@ -119,7 +119,7 @@ def test_half_domain_heat_input_is_the_whole_disk():
 @pytest.mark.parametrize("pe", [0.0, 0.5, 1.0, 2.0, 5.0])
 def test_benchmark_targets_at_default_settings(pe):
     r = S.disk("flux", peclet=pe)
-    assert r.mean_temperature == pytest.approx(A.flux_disk_mean_temperature(pe), rel=1e-2)
+    assert r.mean_temperature == pytest.approx(A.uniform_flux_mean_temperature(pe), rel=1e-2)
     assert r.seconds < 60.0
 
 

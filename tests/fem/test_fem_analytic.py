@@ -68,11 +68,16 @@ def test_winkler_chain_conducts_4_a_lambda(n_sites):
 
 def test_uniform_flux_profile_reproduces_centre_edge_and_mean():
     a, lam, q = 2.0, 0.5, 3.0
-    assert A.uniform_flux_surface_temperature(0.0, a, lam, q) == pytest.approx(A.uniform_flux_centre_temperature(a, lam, q), rel=1e-14)
-    assert A.uniform_flux_surface_temperature(a, a, lam, q) == pytest.approx(A.uniform_flux_edge_temperature(a, lam, q), rel=1e-14)
-    mean, _ = integrate.quad(lambda r: A.uniform_flux_surface_temperature(r, a, lam, q) * 2 * np.pi * r, 0, a, epsrel=1e-12)
-    assert mean / (np.pi * a * a) == pytest.approx(A.uniform_flux_mean_temperature(a, lam, q), rel=1e-10)
-    assert A.uniform_flux_mean_temperature(1, 1, 1) == pytest.approx(8 / (3 * np.pi), rel=1e-15)
+    sc = dict(radius=a, conductivity=lam, q=q)
+    assert A.uniform_flux_surface_temperature(0.0, **sc) == pytest.approx(A.uniform_flux_centre_temperature(**sc), rel=1e-14)
+    assert A.uniform_flux_surface_temperature(a, **sc) == pytest.approx(A.uniform_flux_edge_temperature(**sc), rel=1e-14)
+    mean, _ = integrate.quad(lambda r: A.uniform_flux_surface_temperature(r, **sc) * 2 * np.pi * r, 0, a, epsrel=1e-12)
+    assert mean / (np.pi * a * a) == pytest.approx(A.uniform_flux_mean_temperature(0.0, **sc), rel=1e-10)
+    assert A.uniform_flux_mean_temperature(0.0) == pytest.approx(8 / (3 * np.pi), rel=1e-15)
+    # the same scale for every Pe: physical = (q a/lambda) x scaled, lengths in a
+    assert A.uniform_flux_mean_temperature(1.0, **sc) == pytest.approx(q * a / lam * A.uniform_flux_mean_temperature(1.0), rel=1e-13)
+    assert A.uniform_flux_surface_temperature(0.3 * a, 0.2 * a, 1.0, n_angle=256, **sc) == pytest.approx(
+        q * a / lam * A.uniform_flux_surface_temperature(0.3, 0.2, 1.0, n_angle=256), rel=1e-13)
 
 
 # --------------------------------------------------------------------------- MDR rule
@@ -158,13 +163,13 @@ def test_moving_point_source_reduces_to_fundamental_solution_at_rest():
 
 @pytest.mark.parametrize("x, y", [(0.0, 0.0), (0.5, 0.0), (0.3, -0.6), (-0.9, 0.2), (0.0, 0.99)])
 def test_green_polar_quadrature_at_rest_is_the_elliptic_closed_form(x, y):
-    exact = A.uniform_flux_surface_temperature(np.hypot(x, y))
-    assert A.flux_disk_surface_temperature(x, y, 0.0) == pytest.approx(exact, rel=1e-9)
+    exact = A.uniform_flux_surface_temperature(x, y, 0.0)  # elliptic closed form at rest
+    assert A._uniform_flux_polar(x, y, 0.0) == pytest.approx(exact, rel=1e-9)
 
 
 @pytest.mark.parametrize("pe", PECLETS + [20.0])
 def test_flux_disk_mean_real_space_equals_fourier_space(pe):
-    assert A.flux_disk_mean_temperature(pe) == pytest.approx(A.flux_disk_mean_temperature_fourier(pe), rel=1e-8)
+    assert A.uniform_flux_mean_temperature(pe) == pytest.approx(A.uniform_flux_mean_temperature_fourier(pe), rel=1e-8)
 
 
 @pytest.mark.parametrize("pe", [0.5, 2.0])
@@ -174,57 +179,58 @@ def test_flux_disk_mean_equals_average_of_surface_temperature(pe):
     r, wr = 0.5 * (g + 1), 0.5 * w
     th = np.linspace(0, 2 * np.pi, 64, endpoint=False)
     R, TH = np.meshgrid(r, th, indexing="ij")
-    T = A.flux_disk_surface_temperature(R * np.cos(TH), R * np.sin(TH), pe, n_angle=512)
+    T = A.uniform_flux_surface_temperature(R * np.cos(TH), R * np.sin(TH), pe, n_angle=512)
     mean = np.sum(T * R * wr[:, None]) * (2 * np.pi / th.size) / np.pi
-    assert mean == pytest.approx(A.flux_disk_mean_temperature(pe), rel=2e-6)
+    assert mean == pytest.approx(A.uniform_flux_mean_temperature(pe), rel=2e-6)
 
 
 def test_flux_disk_mean_at_rest_and_small_peclet_slope():
-    assert A.flux_disk_mean_temperature(0.0) == pytest.approx(8 / (3 * np.pi), rel=1e-13)
+    assert A.uniform_flux_mean_temperature(0.0) == pytest.approx(8 / (3 * np.pi), rel=1e-15)  # closed form
+    assert A.uniform_flux_mean_temperature(1e-12) == pytest.approx(8 / (3 * np.pi), rel=1e-11)  # the quadrature
     # d T_mean / d Pe = -1/2 at Pe = 0 (matched asymptotics, docstring of conductance_ratio_small_peclet)
     eps = 1e-5
-    slope = (A.flux_disk_mean_temperature(eps) - A.flux_disk_mean_temperature(0.0)) / eps
+    slope = (A.uniform_flux_mean_temperature(eps) - A.uniform_flux_mean_temperature(0.0)) / eps
     assert slope == pytest.approx(-0.5, rel=1e-3)
 
 
 def test_flux_disk_maximum_lies_on_the_centre_line():
     pe = 2.0
-    t_max, x_max = A.flux_disk_max_temperature(pe, return_position=True)
+    t_max, x_max = A.uniform_flux_max_temperature(pe, return_position=True)
     assert 0.0 < x_max < 1.0  # downstream of the centre
     xs, ys = np.meshgrid(np.linspace(-0.95, 0.95, 15), np.linspace(-0.95, 0.95, 15))
     inside = xs**2 + ys**2 < 1
-    T = A.flux_disk_surface_temperature(xs[inside], ys[inside], pe, n_angle=1024)
+    T = A.uniform_flux_surface_temperature(xs[inside], ys[inside], pe, n_angle=1024)
     assert T.max() <= t_max * (1 + 1e-9)
-    assert A.flux_disk_surface_temperature(x_max, 0.0, pe) == pytest.approx(t_max, rel=1e-12)
+    assert A.uniform_flux_surface_temperature(x_max, 0.0, pe) == pytest.approx(t_max, rel=1e-12)
 
 
 @pytest.mark.parametrize("pe", [1e3, 1e4])
 def test_flux_disk_high_peclet_limits(pe):
     # Jaeger-type asymptotes; the relative corrections are O(1/Pe) (observed ~ -2/Pe mean, ~ -6/Pe max)
-    mean = A.flux_disk_mean_temperature(pe, n_quad=600)
-    assert mean / A.flux_disk_mean_temperature_high_peclet(pe) - 1 == pytest.approx(0.0, abs=5.0 / pe)
-    t_max = A.flux_disk_max_temperature(pe)
-    assert t_max / A.flux_disk_max_temperature_high_peclet(pe) - 1 == pytest.approx(0.0, abs=10.0 / pe)
+    mean = A.uniform_flux_mean_temperature(pe, n_quad=600)
+    assert mean / A.uniform_flux_mean_temperature_high_peclet(pe) - 1 == pytest.approx(0.0, abs=5.0 / pe)
+    t_max = A.uniform_flux_max_temperature(pe)
+    assert t_max / A.uniform_flux_max_temperature_high_peclet(pe) - 1 == pytest.approx(0.0, abs=10.0 / pe)
 
 
 def test_high_peclet_coefficients_by_direct_integration():
     # 1D conduction into each strip, integrated over the disk numerically (independent of the Beta functions)
     mean_coef = integrate.dblquad(lambda s, y: 2 * np.sqrt(s / (2 * np.pi)), -1, 1, 0, lambda y: 2 * np.sqrt(1 - y * y))[0] / np.pi
-    assert A.flux_disk_mean_temperature_high_peclet(1.0) == pytest.approx(mean_coef, rel=1e-8)
+    assert A.uniform_flux_mean_temperature_high_peclet(1.0) == pytest.approx(mean_coef, rel=1e-8)
     # isothermal: q = sqrt(2 Pe/(pi s)) per unit lam dT/a, Q/(4 a lam dT) at Pe = 1
     iso = integrate.dblquad(lambda s, y: np.sqrt(2.0 / (np.pi * s)), -1, 1, 0, lambda y: 2 * np.sqrt(1 - y * y))[0] / 4
     assert A.conductance_ratio_high_peclet(1.0) == pytest.approx(iso, rel=1e-6)
 
 
 def test_tian_kennedy_interpolations_match_both_limits_and_stay_close():
-    assert A.flux_disk_mean_temperature_tian_kennedy(0.0) == pytest.approx(8 / (3 * np.pi), rel=1e-13)
-    assert A.flux_disk_max_temperature_tian_kennedy(0.0) == pytest.approx(1.0, rel=1e-13)
+    assert A.uniform_flux_mean_temperature_tian_kennedy(0.0) == pytest.approx(8 / (3 * np.pi), rel=1e-13)
+    assert A.uniform_flux_max_temperature_tian_kennedy(0.0) == pytest.approx(1.0, rel=1e-13)
     pe = 1e4
-    assert A.flux_disk_mean_temperature_tian_kennedy(pe) / A.flux_disk_mean_temperature_high_peclet(pe) == pytest.approx(1, rel=1e-4)
+    assert A.uniform_flux_mean_temperature_tian_kennedy(pe) / A.uniform_flux_mean_temperature_high_peclet(pe) == pytest.approx(1, rel=1e-4)
     # over 1e-3 <= Pe <= 1e3 the interpolations stay within 4% (mean) and 3% (max) of the exact values
     for pe in np.geomspace(1e-3, 1e3, 13):
-        assert A.flux_disk_mean_temperature_tian_kennedy(pe) / A.flux_disk_mean_temperature(pe) == pytest.approx(1, abs=0.04)
-        assert A.flux_disk_max_temperature_tian_kennedy(pe) / A.flux_disk_max_temperature(pe) == pytest.approx(1, abs=0.03)
+        assert A.uniform_flux_mean_temperature_tian_kennedy(pe) / A.uniform_flux_mean_temperature(pe) == pytest.approx(1, abs=0.04)
+        assert A.uniform_flux_max_temperature_tian_kennedy(pe) / A.uniform_flux_max_temperature(pe) == pytest.approx(1, abs=0.03)
 
 
 def test_disk_far_field_tends_to_the_point_source_in_the_wake():
@@ -232,7 +238,7 @@ def test_disk_far_field_tends_to_the_point_source_in_the_wake():
     for pe, order in ((0.0, 2.0), (1.0, 1.0), (5.0, 1.0)):
         rho = np.array([10.0, 20.0, 40.0])
         P = (rho * np.cos(0.2), 0 * rho, -rho * np.sin(0.2))
-        rel = A.flux_disk_temperature(*P, pe) / (np.pi * A.moving_point_source_scaled(*P, pe)) - 1
+        rel = A.uniform_flux_temperature(*P, pe) / (np.pi * A.moving_point_source_scaled(*P, pe)) - 1
         slope = np.polyfit(np.log(rho), np.log(np.abs(rel)), 1)[0]
         assert -slope == pytest.approx(order, abs=0.15)
 
@@ -245,14 +251,14 @@ def test_small_peclet_conductance_asymptote_is_first_order():
 @pytest.mark.parametrize(
     "call",
     [
-        lambda: A.flux_disk_mean_temperature(-1.0),
-        lambda: A.flux_disk_max_temperature(np.nan),
+        lambda: A.uniform_flux_mean_temperature(-1.0),
+        lambda: A.uniform_flux_max_temperature(np.nan),
         lambda: A.series_conductivity(0.0, 1.0),
         lambda: A.series_conductivity(np.inf, np.inf),
         lambda: A.isothermal_disk_heat_flow(-1.0, 1.0, 1.0),
         lambda: A.winkler_heat_flow(1.0, 1.0, 1.0, 0),
-        lambda: A.flux_disk_surface_temperature(1.5, 0.0, 1.0),
-        lambda: A.flux_disk_temperature(0.5, 0.0, -0.1, 1.0),
+        lambda: A.uniform_flux_surface_temperature(1.5, 0.0, 1.0),
+        lambda: A.uniform_flux_temperature(0.5, 0.0, -0.1, 1.0),
         lambda: A.peclet_number(-1.0, 1.0, 1.0),
     ],
 )

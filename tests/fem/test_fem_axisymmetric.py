@@ -28,7 +28,7 @@ def test_default_mesh_matches_exact_value(bc, tol, _order):
         value, exact = r.conductance_ratio, 1.0  # Q / (4 a lambda* dT)
     elif bc == "flux":
         r = S.disk("flux")
-        value, exact = r.mean_temperature, A.uniform_flux_mean_temperature(1.0, 1.0, 1.0)
+        value, exact = r.mean_temperature, A.uniform_flux_mean_temperature(0.0)
     elif bc == "profile":
         r = S.disk("profile")
         value, exact = r.heat_flow, A.mdr_heat_flow(A.parabolic_profile)
@@ -56,7 +56,7 @@ def test_flux_centre_temperature_converges_to_qa_over_lambda():
     for k in range(4):
         r = S.disk("flux", refine=k, base_cells=16)
         h.append(0.5 * np.pi / r.cells)
-        e.append(r.max_temperature - A.uniform_flux_centre_temperature(1.0, 1.0, 1.0))
+        e.append(r.max_temperature - A.uniform_flux_centre_temperature())
     assert np.polyfit(np.log(h), np.log(np.abs(e)), 1)[0] == pytest.approx(2.25, abs=0.35)
     assert abs(e[-1]) < 3e-4
 
@@ -78,7 +78,7 @@ def test_isothermal_field_matches_weber_solution():
 def test_flux_surface_profile_matches_elliptic_closed_form():
     r = S.disk("flux", refine=2)
     d = r.disk_nodes
-    exact = A.uniform_flux_surface_temperature(r.mesh.p[0, d])
+    exact = A.uniform_flux_surface_temperature(r.mesh.p[0, d], 0.0, 0.0)
     assert np.max(np.abs(r.temperature_field[d] - exact)) < 2e-3
 
 
@@ -121,7 +121,7 @@ def test_far_field_truncation_error_is_small_and_decays():
     [
         ({"peclet": -0.1}, "peclet"),
         ({"peclet": float("nan")}, "peclet"),
-        ({"peclet": 100.0}, "peclet"),
+        ({"peclet": 150.0}, "peclet"),
         ({"refine": -1}, "refine"),
         ({"refine": 2.5}, "refine"),
         ({"refine": 9}, "refine"),

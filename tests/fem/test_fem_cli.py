@@ -96,7 +96,7 @@ def test_subprocess_exit_code_and_stderr():
     )
     assert proc.returncode == 2
     assert proc.stdout == ""
-    assert proc.stderr.strip().splitlines() == ["fem-reference: error: peclet must be in [0, 20], got -3.0"]
+    assert proc.stderr.strip().splitlines() == ["fem-reference: error: peclet must be in [0, 100], got -3.0"]
 
 
 @pytest.mark.skipif(shutil.which("fem-reference") is None, reason="console script not installed (pip install -e .)")

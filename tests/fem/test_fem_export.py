@@ -81,7 +81,7 @@ def test_surface_png_shows_a_hot_contact_on_a_cool_surface(results, kind, tmp_pa
 
 
 def test_crosscheck_plot_and_table(tmp_path):
-    table = C.winkler_crosscheck(pecletes=(0.0, 0.01, 0.1, 1.0), base_cells=8, locate=False)
+    table = C.winkler_crosscheck(peclets=(0.0, 0.01, 0.1, 1.0), base_cells=8, locate=False)
     assert [row["peclet"] for row in table] == [0.0, 0.01, 0.1, 1.0]
     assert table[0]["conductance_ratio_corrected"] == pytest.approx(1.0, rel=1e-15)
     assert 0.01 < table.limits["1%"] < 0.1

@@ -1,0 +1,681 @@
+"""The chain's heat against 3D conduction (PHYSICS.md §9): the MDR heat pair of a contact, the
+conductance of a moving disk, the Péclet factor of the chain and the heat partition.
+
+Conventions
+-----------
+* Chain (PHYSICS.md §1-3): sites ``i = 0..n-1`` at ``x = i dx`` on a periodic ring of length
+  ``L = n dx``; the elastomer material moves from site ``i+1`` to site ``i`` (towards -x in the
+  chain's coordinate), so a contact's leading edge (where material enters) is its high-x end
+  and the free sites just behind it (material that has left it) lie at lower x.
+* A contact is a maximal run of contact sites (``scheme="paper"``: site ``i`` carries
+  ``[i dx - dx/2, i dx + dx/2]``) or a maximal contact interval (``scheme="continuum"``:
+  ``contact_part[i] = (s_a, s_b)`` on segment ``i``, which runs from site ``i+1`` at ``s = 0``,
+  ``x = (i+1) dx``, to site ``i`` at ``s = dx``, ``x(s) = (i+1) dx - s``). Runs wrap around the
+  ring. Centre ``c`` [m], half-width ``a`` [m].
+* Heat line density ``q1(x) = p_i/dx`` [W/m] on the contact part of site/segment ``i`` (the
+  Winkler picture spreads a site's heat uniformly over its cell); the contact's heat flow is
+  ``Q = ∫ q1 dx`` over its contact part. Heat of free sites (and of the free parts of partly
+  contacting segments) is *outside contacts*: it is released by the relaxing elastomer on its
+  free surface, not at an interface, so the disk problem does not apply to it. Every state
+  reports the fraction of its heat outside contacts, and each contact the heat of the free
+  material behind it (``trailing_heat``: free sites up to the next contact downstream).
+* Winkler temperatures ``T1(x) = T_i - T0`` [K] of the same sites (``= q1/(2 λ*)`` for the
+  Winkler chain).
+* 3D side: the disk ``r < a`` on the half-space, ``Pe = v0 a/(2κ)``, κ the elastomer's
+  thermal diffusivity [m²/s].
+
+MDR heat pair (exact at Pe = 0)
+-------------------------------
+``q3(r) = q1(a)/(π sqrt(a² - r²)) - (1/π) ∫_r^a q1'(x)/sqrt(x² - r²) dx`` (flux [W/m²]) and
+``T3(r) = (2/π) ∫_0^r T1(x)/sqrt(r² - x²) dx`` (surface temperature [K]); the disk mean
+``(2/a²) ∫_0^a T3 r dr = (4/(π a²)) ∫_0^a T1(x) sqrt(a² - x²) dx``. The maps act on a
+function symmetrised about ``c``. For the piecewise-constant functions of a chain,
+``f(x) = Σ_j c_j 1[|x| < b_j]`` (a sum of "flat punches" of half-width ``b_j``), every
+integral is closed-form (:class:`StepProfile`): a step maps to
+``q3 = c_j/(π sqrt(b_j² - r²))`` for ``r < b_j`` (0 outside) and to
+``T3 = c_j`` for ``r ≤ b_j``, ``c_j (2/π) arcsin(b_j/r)`` outside.
+
+Nomenclature
+------------
+``disk_conductance_ratio`` g_iso(Pe) = Q/(4 a λ ΔT) of the moving isothermal disk;
+``peclet_conductance_factor`` the factor g of the Péclet-aware chain (§9);
+``interface_conductivity`` the conductivity of the two-body law, series (Eq. 37) or parallel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = [
+    "StepProfile",
+    "Contact",
+    "ContactHeat",
+    "chain_contacts",
+    "ProvisionalState",
+    "provisional_state",
+    "disk_conductance_ratio",
+    "CONDUCTANCE_TABLE",
+    "conductance_ratio_interpolant",
+    "interface_conductivity",
+    "PARTITIONS",
+    "step_mean_temperature",
+    "uniform_flux_mean_ratio",
+]
+
+PARTITIONS = ("series", "parallel")
+#: relative tolerance under which two edges of a piecewise-constant function coincide
+EDGE_RTOL = 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# piecewise-constant symmetric functions and their Abel maps
+# --------------------------------------------------------------------------------------------
+
+def _sqrt_diff(b, r):
+    """``sqrt(b² - r²)`` for ``0 <= r <= b`` written as ``sqrt((b - r)(b + r))``."""
+    return np.sqrt(np.maximum(b - r, 0.0) * (b + r))
+
+
+@dataclass(frozen=True)
+class StepProfile:
+    """A symmetric piecewise-constant function on the chord ``|x| < a`` and its MDR images.
+
+    ``f(x) = values[j]`` for ``edges[j] <= |x| < edges[j+1]``, ``edges[0] = 0``,
+    ``edges[-1] = a``; zero for ``|x| >= a``. Written as a sum of steps,
+    ``f = Σ_j c_j 1[|x| < b_j]`` with ``b_j = edges[j+1]`` and
+    ``c_j = values[j] - values[j+1]`` (``values[m] = 0``).
+
+    Read ``f`` as a heat line density ``q1`` [W/m] for :meth:`flux` (the 3D flux
+    ``q3(r)`` [W/m²]) and :meth:`flux_moments`; as a Winkler temperature ``T1`` [K] for
+    :meth:`temperature` (``T3(r)`` [K]), :meth:`disk_mean` and :meth:`disk_max`. All maps
+    are closed forms (no quadrature).
+
+    Parameters
+    ----------
+    edges : array_like, shape (m + 1,)
+        ``0 = e_0 < e_1 < ... < e_m = a`` [m].
+    values : array_like, shape (m,)
+        Value on each annulus of the chord (any unit).
+    """
+
+    edges: np.ndarray
+    values: np.ndarray
+
+    def __post_init__(self):
+        e = np.asarray(self.edges, dtype=float)
+        v = np.asarray(self.values, dtype=float)
+        if e.ndim != 1 or v.ndim != 1 or e.size != v.size + 1 or v.size < 1:
+            raise ParameterError("edges must have one entry more than values (at least one annulus)")
+        if not (np.all(np.isfinite(e)) and np.all(np.isfinite(v))):
+            raise ParameterError("edges and values must be finite")
+        if e[0] != 0.0 or np.any(np.diff(e) <= 0.0):
+            raise ParameterError("edges must start at 0 and increase strictly")
+        object.__setattr__(self, "edges", e)
+        object.__setattr__(self, "values", v)
+
+    # -- basic properties ------------------------------------------------------------------
+    @property
+    def radius(self) -> float:
+        """Half-width ``a`` of the chord = radius of the disk [m]."""
+        return float(self.edges[-1])
+
+    def steps(self):
+        """``(b, c)``: step half-widths [m] and heights of ``f = Σ c_j 1[|x| < b_j]`` (zero steps dropped)."""
+        v = self.values
+        c = v - np.append(v[1:], 0.0)
+        b = self.edges[1:]
+        keep = c != 0.0
+        return b[keep], c[keep]
+
+    def __call__(self, x):
+        """``f(x)`` at chord positions ``x`` [m] (even, zero outside ``|x| < a``)."""
+        u = np.abs(np.asarray(x, dtype=float))
+        j = np.searchsorted(self.edges, u, side="right") - 1
+        inside = u < self.radius
+        return np.where(inside, self.values[np.clip(j, 0, self.values.size - 1)], 0.0)
+
+    def scaled(self, factor: float) -> "StepProfile":
+        """The same profile times ``factor``."""
+        return StepProfile(self.edges, self.values * float(factor))
+
+    def line_integral(self) -> float:
+        """``∫_{-a}^{a} f dx`` (heat flow [W] for a heat line density)."""
+        return float(2.0 * np.sum(self.values * np.diff(self.edges)))
+
+    # -- q1 -> q3 (flux) ---------------------------------------------------------------------
+    def flux(self, r):
+        """3D flux ``q3(r) = Σ_j c_j/(π sqrt(b_j² - r²)) [r < b_j]`` at radii ``r`` [m], ``0 <= r < a``.
+
+        Units of ``f`` per metre (W/m² for ``f = q1`` in W/m). Integrably singular at every
+        step edge approached from inside.
+        """
+        r = np.asarray(r, dtype=float)
+        if np.any(r < 0) or np.any(r >= self.radius):
+            raise ParameterError(f"r must lie in [0, a) = [0, {self.radius:g}) m")
+        b, c = self.steps()
+        rr = r[..., None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            term = np.where(rr < b, c / (np.pi * _sqrt_diff(b, np.minimum(rr, b))), 0.0)
+        return term.sum(axis=-1)
+
+    def flux_moments(self, rho0, rho1):
+        """Exact moments ``m_n = ∫_{rho0}^{rho1} q3(a rho) rho^n d rho``, ``n = 1, 2`` (``rho = r/a``).
+
+        The radial-flux protocol of :func:`fem_reference.solve.disk` (``bc="radial-flux"``).
+        Per step, with ``β = b_j/a`` and ``t`` clipped to ``[0, β]``:
+        ``∫ ρ/sqrt(β² - ρ²) dρ = -sqrt(β² - ρ²)`` and
+        ``∫ ρ²/sqrt(β² - ρ²) dρ = (β²/2) arcsin(ρ/β) - (ρ/2) sqrt(β² - ρ²)``, times ``c_j/(π a)``.
+
+        Parameters
+        ----------
+        rho0, rho1 : array_like
+            Interval ends in units of ``a``, ``0 <= rho0 <= rho1 <= 1``.
+
+        Returns
+        -------
+        m1, m2 : ndarray
+            Units of ``q3`` (W/m² for a heat line density).
+        """
+        a = self.radius
+        r0 = np.asarray(rho0, dtype=float)[..., None]
+        r1 = np.asarray(rho1, dtype=float)[..., None]
+        b, c = self.steps()
+        beta = b / a
+        w = c / (np.pi * a)
+        t0 = np.minimum(r0, beta)
+        t1 = np.minimum(r1, beta)
+        s0 = _sqrt_diff(beta, t0)
+        s1 = _sqrt_diff(beta, t1)
+        # sqrt(β² - t0²) - sqrt(β² - t1²) = (t1² - t0²)/(s0 + s1), no cancellation near the axis
+        with np.errstate(invalid="ignore", divide="ignore"):
+            m1 = np.where(s0 + s1 > 0, (t1 - t0) * (t1 + t0) / (s0 + s1), 0.0)
+        m2 = 0.5 * beta**2 * (np.arcsin(np.clip(t1 / beta, 0, 1)) - np.arcsin(np.clip(t0 / beta, 0, 1))) \
+            - 0.5 * (t1 * s1 - t0 * s0)
+        return (m1 * w).sum(axis=-1), (m2 * w).sum(axis=-1)
+
+    def moving_disk_mean(self, peclet: float, conductivity: float) -> float:
+        """Mean disk temperature [K] of the half-space (``λ`` = ``conductivity``) heated by ``q3`` at Pe.
+
+        ``f`` read as ``q1`` [W/m]; exact for any Pe (:func:`step_mean_temperature`):
+        ``T̄ = Σ_j c_j M(b_j/a, Pe)/(π λ)``. At Pe = 0 it equals the :meth:`disk_mean` of
+        ``T1 = q1/(2λ)`` (the MDR pair).
+        """
+        b, c = self.steps()
+        return float(np.sum(c * step_mean_temperature(b / self.radius, peclet)) / (np.pi * conductivity))
+
+    def singular_radii(self) -> np.ndarray:
+        """Step edges inside the disk in units of ``a`` (where ``q3`` is singular and ``T3`` has a cusp)."""
+        b, _ = self.steps()
+        return b[b < self.radius] / self.radius
+
+    def disk_heat(self) -> float:
+        """``∫_disk q3 dA = Σ_j 2 b_j c_j`` (equals :meth:`line_integral`: total heat is the same on both sides)."""
+        b, c = self.steps()
+        return float(np.sum(2.0 * b * c))
+
+    # -- T1 -> T3 (temperature) ----------------------------------------------------------------
+    def temperature(self, r):
+        """Disk surface temperature ``T3(r)`` of the 1D profile ``T1 = f`` at radii ``r`` [m], ``0 <= r <= a``.
+
+        ``T3 = Σ_j c_j`` over steps with ``b_j >= r`` plus ``c_j (2/π) arcsin(b_j/r)`` over the others.
+        """
+        r = np.asarray(r, dtype=float)
+        if np.any(r < 0) or np.any(r > self.radius * (1 + 1e-12)):
+            raise ParameterError(f"r must lie in [0, a] = [0, {self.radius:g}] m")
+        b, c = self.steps()
+        rr = r[..., None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.where(rr <= b, 1.0, (2.0 / np.pi) * np.arcsin(np.clip(b / rr, 0.0, 1.0)))
+        return (c * frac).sum(axis=-1)
+
+    def disk_mean(self) -> float:
+        """Disk mean ``(2/a²) ∫_0^a T3 r dr = Σ_j c_j (2/(π a²)) [a² arcsin(b_j/a) + b_j sqrt(a² - b_j²)]``."""
+        a = self.radius
+        b, c = self.steps()
+        return float(np.sum(c * (2.0 / (np.pi * a * a))
+                            * (a * a * np.arcsin(np.clip(b / a, 0, 1)) + b * _sqrt_diff(a, b))))
+
+    def disk_max(self, return_position: bool = False):
+        """Maximum of ``T3(r)`` over the disk ``0 <= r <= a``.
+
+        ``T3`` is continuous and smooth between the step edges; it is sampled densely on each
+        annulus and the best sample refined by bounded Brent minimisation on its annulus.
+
+        Returns
+        -------
+        float or (float, float)
+            ``max T3`` (and its radius [m]).
+        """
+        from scipy.optimize import minimize_scalar
+
+        e = self.edges
+        fr = np.linspace(0.0, 1.0, 33)
+        r = (e[:-1, None] + np.diff(e)[:, None] * fr).ravel()
+        t = self.temperature(r)
+        k = int(np.argmax(t))
+        best_r, best_t = float(r[k]), float(t[k])
+        j = min(k // fr.size, e.size - 2)
+        lo = max(e[j], best_r - np.diff(e)[j] / 32)
+        hi = min(e[j + 1], best_r + np.diff(e)[j] / 32)
+        if hi > lo:
+            res = minimize_scalar(lambda s: -float(self.temperature(np.array([s]))[0]), bounds=(lo, hi),
+                                  method="bounded", options={"xatol": 1e-12 * self.radius})
+            if -res.fun > best_t:
+                best_r, best_t = float(res.x), float(-res.fun)
+        return (best_t, best_r) if return_position else best_t
+
+
+def symmetrise(edges_x, values, centre):
+    """Symmetrise a piecewise-constant function of the chord about ``centre``.
+
+    Parameters
+    ----------
+    edges_x : ndarray, shape (m + 1,)
+        Increasing piece edges [m] (a contiguous interval, ``edges_x[0] = c - a``...).
+    values : ndarray, shape (m,)
+        Value on each piece.
+    centre : float
+        Symmetry point ``c`` [m], the interval's midpoint.
+
+    Returns
+    -------
+    profile : StepProfile
+        The even part ``(f(c + u) + f(c - u))/2`` as a function of ``|u|``.
+    asymmetry : float
+        Relative L2 norm of the odd part, ``||f_odd|| / ||f||`` (0 for an even function;
+        0 as well for ``f ≡ 0``).
+    """
+    edges_x = np.asarray(edges_x, dtype=float)
+    values = np.asarray(values, dtype=float)
+    a = 0.5 * (edges_x[-1] - edges_x[0])
+    u = np.abs(edges_x - centre)
+    br = np.unique(np.concatenate([[0.0, a], np.minimum(u, a)]))
+    keep = np.concatenate([[True], np.diff(br) > EDGE_RTOL * a])  # merge mirror edges met twice
+    br = br[keep]
+    br[-1] = a
+    mid = 0.5 * (br[:-1] + br[1:])
+
+    def at(x):
+        j = np.clip(np.searchsorted(edges_x, x, side="right") - 1, 0, values.size - 1)
+        return values[j]
+
+    plus, minus = at(centre + mid), at(centre - mid)
+    even = 0.5 * (plus + minus)
+    odd = 0.5 * (plus - minus)
+    w = np.diff(br)
+    norm2 = float(np.sum(w * (even**2 + odd**2)))
+    asym = float(np.sqrt(np.sum(w * odd**2) / norm2)) if norm2 > 0 else 0.0
+    return StepProfile(br, even), asym
+
+
+# --------------------------------------------------------------------------------------------
+# contacts of a chain state
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class Contact:
+    """One contact of a chain state and its MDR heat pair (PHYSICS.md §9).
+
+    Attributes
+    ----------
+    centre : float
+        Midpoint ``c`` of the contact [m] in ``[0, L)``.
+    half_width : float
+        ``a`` [m] (radius of the disk of the MDR pair).
+    start, stop : float
+        Edges ``c - a`` and ``c + a`` [m] (unwrapped: ``stop`` may exceed ``L``).
+    sites : ndarray of int
+        Sites (paper scheme) or segments (continuum) that carry the contact, in increasing x.
+    heat_flow : float
+        ``Q = ∫ q1 dx`` over the contact [W].
+    trailing_heat : float
+        Heat of the free material behind the contact (lower x, up to the next contact) [W].
+    heat : StepProfile
+        Symmetrised heat line density ``q1`` [W/m]; ``heat.flux`` is the disk's ``q3``.
+    temperature : StepProfile
+        Symmetrised Winkler temperature rise ``T1`` [K]; ``temperature.temperature`` is ``T3``.
+    heat_asymmetry, temperature_asymmetry : float
+        Relative L2 norm of the odd parts lost by symmetrising ``q1`` and ``T1``.
+    chain_max_dT : float
+        Largest site temperature rise of the contact (unsymmetrised) [K].
+    """
+
+    centre: float
+    half_width: float
+    start: float
+    stop: float
+    sites: np.ndarray = field(repr=False)
+    heat_flow: float
+    trailing_heat: float
+    heat: StepProfile = field(repr=False)
+    temperature: StepProfile = field(repr=False)
+    heat_asymmetry: float
+    temperature_asymmetry: float
+    chain_max_dT: float
+
+    def peclet(self, velocity: float, diffusivity: float) -> float:
+        """``Pe = v0 a/(2κ)``: velocity [m/s], diffusivity κ [m²/s]."""
+        return velocity * self.half_width / (2.0 * diffusivity)
+
+    def winkler_disk(self) -> dict:
+        """The Winkler temperatures mapped to the disk: ``{"mean_dT", "max_dT"}`` [K] of ``T3``."""
+        return {"mean_dT": self.temperature.disk_mean(), "max_dT": self.temperature.disk_max()}
+
+
+@dataclass
+class ContactHeat:
+    """The contacts of a state and its heat accounting.
+
+    Attributes
+    ----------
+    contacts : list of Contact
+        In increasing centre.
+    total_heat : float
+        ``Σ_i p_i`` over the ring [W].
+    contact_heat : float
+        Heat inside contacts [W].
+    heat_outside_contacts_fraction : float
+        ``(total - contact)/total`` (NaN when the total is 0).
+    scheme : str
+        ``"paper"`` or ``"continuum"``.
+    """
+
+    contacts: list
+    total_heat: float
+    contact_heat: float
+    heat_outside_contacts_fraction: float
+    scheme: str
+
+    def hottest(self, number: int) -> list:
+        """The ``number`` contacts with the largest chain temperature rise, hottest first."""
+        return sorted(self.contacts, key=lambda c: -c.chain_max_dT)[:number]
+
+
+def _pieces(state):
+    """Contact pieces ``(x_lo, x_hi, q1, dT, index)`` and free pieces ``(x_mid, heat)`` of a state."""
+    contact = np.asarray(state.contact, dtype=bool)
+    p = np.asarray(state.p, dtype=float)
+    n = p.size
+    dx = float(state.dx)
+    if state.T is not None:
+        dT = np.asarray(state.T, dtype=float) - float(state.material.T0)
+    else:
+        dT = p / (2.0 * float(state.material.lambda_star) * dx)
+    i = np.arange(n)
+    scheme = getattr(state, "scheme", "paper")
+    if scheme == "continuum":
+        part = np.asarray(state.contact_part, dtype=float)
+        has = np.isfinite(part[:, 0]) & np.isfinite(part[:, 1]) & (part[:, 1] > part[:, 0])
+        lo = (i + 1) * dx - part[:, 1]
+        hi = (i + 1) * dx - part[:, 0]
+        length = np.where(has, part[:, 1] - part[:, 0], 0.0)
+        q1 = p / dx
+        cont = (lo[has], hi[has], q1[has], dT[has], i[has])
+        free_heat = p * (1.0 - length / dx)
+        free = ((i + 0.5) * dx, free_heat)
+    elif scheme == "paper":
+        cont = ((i[contact] - 0.5) * dx, (i[contact] + 0.5) * dx, p[contact] / dx, dT[contact], i[contact])
+        free = (i[~contact] * dx, p[~contact])
+    else:
+        raise ParameterError(f"state.scheme must be 'paper' or 'continuum', got {scheme!r}")
+    return cont, free, n * dx, dx
+
+
+def chain_contacts(state) -> ContactHeat:
+    """The contacts of a chain state, each with its symmetrised MDR heat pair (PHYSICS.md §9).
+
+    Parameters
+    ----------
+    state : object
+        A saved state (``mdrflash.load_state``) or :class:`ProvisionalState`: needs ``dx``,
+        ``scheme``, ``material`` (``T0``, ``lambda_star``), ``contact``, ``p``, ``T`` (or None)
+        and, for ``scheme="continuum"``, ``contact_part``.
+
+    Returns
+    -------
+    ContactHeat
+        Raises :class:`ParameterError` when the state has no contact.
+    """
+    (lo, hi, q1, dT, idx), (free_x, free_heat), L, dx = _pieces(state)
+    total = float(np.sum(state.p))
+    if lo.size == 0:
+        raise ParameterError("the state has no contact (no site in contact)")
+    order = np.argsort(lo)
+    lo, hi, q1, dT, idx = lo[order], hi[order], q1[order], dT[order], idx[order]
+    tol = EDGE_RTOL * dx
+    breaks = np.nonzero(lo[1:] - hi[:-1] > tol)[0] + 1
+    runs = np.split(np.arange(lo.size), breaks)
+    full_ring = len(runs) == 1 and abs((hi[-1] - lo[0]) - L) <= tol
+    if len(runs) > 1 and abs((hi[runs[-1][-1]] - L) - lo[runs[0][0]]) <= tol:
+        runs = [np.concatenate([runs[-1], runs[0]])] + runs[1:-1]  # wrap-around run first
+        wrapped = True
+    else:
+        wrapped = False
+    contacts = []
+    for k, run in enumerate(runs):
+        shift = np.zeros(run.size)
+        if wrapped and k == 0:
+            # the pieces from the end of the ring come first; those from its start move by +L
+            first_start = np.nonzero(np.diff(lo[run]) < 0)[0]
+            if first_start.size:
+                shift[first_start[0] + 1:] = L
+        x_lo = lo[run] + shift
+        x_hi = hi[run] + shift
+        edges = np.concatenate([x_lo, x_hi[-1:]])
+        start, stop = float(x_lo[0]), float(x_hi[-1])
+        c = 0.5 * (start + stop)
+        heat_prof, heat_asym = symmetrise(edges, q1[run], c)
+        temp_prof, temp_asym = symmetrise(edges, dT[run], c)
+        contacts.append(Contact(
+            centre=float(c % L), half_width=0.5 * (stop - start), start=start, stop=stop,
+            sites=idx[run].copy(), heat_flow=float(np.sum(q1[run] * (x_hi - x_lo))),
+            trailing_heat=0.0, heat=heat_prof, temperature=temp_prof, heat_asymmetry=heat_asym,
+            temperature_asymmetry=temp_asym, chain_max_dT=float(np.max(dT[run]))))
+    contacts.sort(key=lambda ct: ct.centre)
+    # free heat behind each contact: owner = the first contact upstream (at larger x, cyclic)
+    if not full_ring and free_x.size:
+        starts = np.array([ct.start % L for ct in contacts])
+        order = np.argsort(starts)
+        s_sorted = starts[order]
+        j = np.searchsorted(s_sorted, free_x % L, side="right") % len(contacts)
+        owners = order[j]
+        for k in range(len(contacts)):
+            contacts[k].trailing_heat = float(np.sum(free_heat[owners == k]))
+    contact_heat = float(sum(ct.heat_flow for ct in contacts))
+    frac = (total - contact_heat) / total if total != 0 else float("nan")
+    return ContactHeat(contacts=contacts, total_heat=total, contact_heat=contact_heat,
+                       heat_outside_contacts_fraction=float(frac),
+                       scheme=getattr(state, "scheme", "paper"))
+
+
+# --------------------------------------------------------------------------------------------
+# the state interface (provisional builder)
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class ProvisionalState:
+    """The attributes of a saved chain state, built in memory from :func:`mdrflash.slide`.
+
+    Provisional stand-in for the object ``mdrflash.load_state(path)`` returns (same attribute
+    names); everything in this module only reads these attributes.
+
+    Attributes
+    ----------
+    profile : ndarray
+        Rigid heights ``z`` [m], shape (n,).
+    dx, velocity : float
+        Site spacing [m], sliding velocity ``v0`` [m/s].
+    scheme, power : str
+        ``"paper"``/``"continuum"``; ``"paper"``/``"dissipated"``.
+    isothermal : bool
+        Viscosity fixed at η0 (temperatures still evaluated).
+    material : Material
+    w, f, p, T, tau : ndarray
+        Deflection [m], site force [N], site power [W], temperature [K] (or None), relaxation
+        time [s].
+    contact : ndarray of bool
+        Contact at the site's vertex.
+    contact_part : ndarray or None
+        ``(n, 2)`` contact part of each segment (continuum scheme), None for the paper scheme.
+    normal_force, indentation : float
+        Achieved ``Σ f`` [N], rigid shift ``z0`` [m].
+    inputs : dict
+        Keyword arguments that re-create the solve: ``slide(profile, dx, material, **inputs)``.
+    """
+
+    profile: np.ndarray = field(repr=False)
+    dx: float
+    velocity: float
+    scheme: str
+    power: str
+    isothermal: bool
+    material: object
+    w: np.ndarray = field(repr=False)
+    f: np.ndarray = field(repr=False)
+    contact: np.ndarray = field(repr=False)
+    p: np.ndarray = field(repr=False)
+    T: np.ndarray | None = field(repr=False)
+    tau: np.ndarray = field(repr=False)
+    contact_part: np.ndarray | None = field(repr=False)
+    normal_force: float
+    indentation: float
+    inputs: dict
+
+
+def provisional_state(profile, dx, material, **inputs) -> ProvisionalState:
+    """Solve ``slide(profile, dx, material, **inputs)`` and return its state attributes.
+
+    Provisional (until ``mdrflash slide --save`` / ``mdrflash.load_state`` exist): the same
+    attributes as a saved state, for :func:`chain_contacts` and ``fem_reference``.
+
+    Parameters
+    ----------
+    profile : array_like, shape (n,)
+        One realisation [m].
+    dx : float
+        Site spacing [m].
+    material : Material
+        Needs a finite ``lambda_star`` (temperatures).
+    **inputs
+        Keyword arguments of :func:`mdrflash.slide` (``velocity``/``vbar``,
+        ``normal_force``/``Fbar``/``indentation``, ``isothermal``, ``power``, ...).
+
+    Returns
+    -------
+    ProvisionalState
+    """
+    from .solver import slide
+
+    z = np.asarray(profile, dtype=float)
+    if z.ndim != 1:
+        raise ParameterError(f"profile must be one realisation (1-D), got ndim={z.ndim}")
+    if not getattr(material, "thermal", False):
+        raise ParameterError("material needs a finite lambda_star (the heat study needs temperatures)")
+    res = slide(z, dx, material, **inputs)
+    return ProvisionalState(
+        profile=z.copy(), dx=float(dx), velocity=float(res.velocity),
+        scheme=str(inputs.get("scheme", "paper")), power=res.power_model,
+        isothermal=bool(res.isothermal), material=material, w=res.w, f=res.f,
+        contact=np.asarray(res.contact, dtype=bool), p=res.p, T=res.T, tau=res.tau,
+        contact_part=getattr(res, "contact_part", None), normal_force=float(res.normal_force),
+        indentation=float(res.indentation), inputs=dict(inputs))
+
+
+# --------------------------------------------------------------------------------------------
+# moving half-space: mean disk temperature of an axisymmetric flux at any Pe
+# --------------------------------------------------------------------------------------------
+
+def _psi(c):
+    """``ψ(c) = ∫_0^{π/2} Re (1 + i c sin φ)^(-1/2) dφ`` (``π/2`` at ``c = 0``), graded Gauss panels."""
+    c = np.asarray(c, dtype=float)
+    edges = 0.5 * np.pi * np.concatenate([[0.0], np.geomspace(1e-8, 1.0, 24)])
+    g, gw = np.polynomial.legendre.leggauss(12)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    phi = (0.5 * (hi - lo) * (g + 1.0) + lo).ravel()
+    wphi = (0.5 * (hi - lo) * gw).ravel()
+    z = 1.0 + 1j * c[..., None] * np.sin(phi)
+    return np.sum(np.real(z ** -0.5) * wphi, axis=-1)
+
+
+def _wavenumber_grid(peclet):
+    """Gauss nodes and weights on ``[0, k_max]`` (units of 1/a) for the Fourier forms below."""
+    k_max = 400.0 * max(1.0, math.sqrt(peclet / 5.0))
+    k_low = 1e-8 * min(1.0, max(peclet, 1e-3))
+    n_geo = int(math.ceil(6 * math.log10(1.0 / k_low)))
+    edges = np.concatenate([[0.0], np.geomspace(k_low, 1.0, n_geo),
+                            np.linspace(1.0, k_max, int(math.ceil(2 * k_max)) + 1)[1:]])
+    g, gw = np.polynomial.legendre.leggauss(12)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    return (0.5 * (hi - lo) * (g + 1.0) + lo).ravel(), (0.5 * (hi - lo) * gw).ravel()
+
+
+def step_mean_temperature(beta, peclet):
+    """Mean disk temperature of the flux ``1/sqrt(β² - ρ²)`` (``ρ < β``, lengths in ``a``) at any Pe.
+
+    In units of ``a q_scale/λ`` for the flux ``q_scale/sqrt(β² - (r/a)²)``: the surface of the
+    half-space streaming at ``Pe = v0 a/(2κ)`` past the disk of radius ``a``, averaged over
+    that disk. Parseval with the Hankel transforms of the disk, ``2π J1(k)/k``, and of the
+    kernel, ``2π sin(kβ)/k``, and the moving half-space's surface response
+    ``1/sqrt(k² + 2 i Pe k_x)`` gives
+
+    ``M(β, Pe) = arcsin β + β sqrt(1 - β²) + (4/π) ∫_0^∞ J1(k) sin(kβ)/k² [ψ(2Pe/k) - π/2] dk``,
+
+    ``ψ(c) = ∫_0^{π/2} Re (1 + i c sin φ)^(-1/2) dφ``; the first two terms are the Pe = 0
+    closed form, the bracket decays like ``(Pe/k)²``.
+
+    Parameters
+    ----------
+    beta : array_like
+        Kernel radii in units of ``a``, in ``(0, 1]``.
+    peclet : float
+        ``Pe >= 0``.
+
+    Returns
+    -------
+    ndarray
+        ``M(β, Pe)``, same shape as ``beta``.
+    """
+    from scipy import special
+
+    b = np.asarray(beta, dtype=float)
+    pe = float(peclet)
+    static = np.arcsin(np.clip(b, 0.0, 1.0)) + b * _sqrt_diff(1.0, np.clip(b, 0.0, 1.0))
+    if pe == 0.0:
+        return static
+    k, wk = _wavenumber_grid(pe)
+    bracket = _psi(2.0 * pe / k) - 0.5 * np.pi
+    kern = special.j1(k) / k**2 * bracket * wk
+    return static + (4.0 / np.pi) * np.sin(np.multiply.outer(b, k)) @ kern
+
+
+def uniform_flux_mean_ratio(peclet):
+    """``T̄(0)/T̄(Pe)`` of the uniformly heated disk (the mean surface temperature falls with Pe).
+
+    Real-space exact form ``T̄ = (1/π) ∫_0^2 A(s) exp(-Pe s) I0(Pe s) ds`` (units of q a/λ),
+    ``A(s)`` the overlap area of two unit disks ``s`` apart; ``8/(3π)`` at Pe = 0
+    (PHYSICS.md §9 quotes 1.280, 1.528, 1.950, 2.885 at Pe = 0.5, 1, 2, 5).
+
+    Parameters
+    ----------
+    peclet : array_like
+        ``Pe >= 0``.
+
+    Returns
+    -------
+    ndarray
+    """
+    from scipy import special
+
+    pe = np.asarray(peclet, dtype=float)
+    t, w = np.polynomial.legendre.leggauss(200)
+    t = 0.5 * (t + 1.0)
+    w = 0.5 * w
+    s = 2.0 - 2.0 * t * t  # the (2 - s)^(3/2) end behaviour becomes smooth
+    area = 2.0 * np.arccos(s / 2.0) - 0.5 * s * np.sqrt(np.maximum(4.0 - s * s, 0.0))
+    mean = np.sum(area * special.i0e(np.multiply.outer(pe, s)) * 4.0 * t * w, axis=-1) / np.pi
+    return (8.0 / (3.0 * np.pi)) / mean
