@@ -47,6 +47,9 @@ __all__ = [
     "state_crosscheck",
 ]
 
+#: contacts with a smaller Pe are solved at rest (axisymmetric): the conductance changes by
+#: ``2 Pe/π``, far below the mesh error
+PECLET_AT_REST = 1e-9
 #: format tag of the provisional state files (checked on load)
 PROVISIONAL_FORMAT = "mdrflash-state-provisional-1"
 _ARRAYS = ("profile", "w", "f", "contact", "p", "T", "tau", "contact_part")
@@ -221,13 +224,16 @@ def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu
         w = ct.winkler_disk()
         row["winkler"] = _disk_dict(w["mean_dT"], w["max_dT"])
         if pe <= conduction.PECLET_MAX:
-            g = float(conduction.peclet_conductance_factor(pe, profile=ct.heat))
+            g = float(conduction.peclet_conductance_factor(pe))
             row["peclet_aware"] = _disk_dict(w["mean_dT"] / g, w["max_dT"] / g, factor=g,
                                              method=conduction.PECLET_AWARE_METHOD)
+            row["factors"] = {"uniform_flux_mean": g,
+                              "shape_aware_mean": float(conduction.peclet_conductance_factor(pe, profile=ct.heat)),
+                              "g_iso": float(conduction.disk_conductance_ratio(pe))}
         else:
             row["peclet_aware"] = None
         if pe <= solve.PECLET_MAX:
-            r = contact_fem(ct, pe, lam, **fem_options)
+            r = contact_fem(ct, pe if pe >= PECLET_AT_REST else 0.0, lam, **fem_options)
             row["fem"] = _disk_dict(r.mean_temperature, r.max_temperature, method=r.method, dofs=r.dofs,
                                     seconds=r.seconds, heat_flow=r.heat_flow)
             if vtu_dir is not None:

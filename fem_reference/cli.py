@@ -12,6 +12,11 @@ Subcommands::
     fem-reference disk --bc profile --peclet PE ...        # T(r) = 1 - r^2/a^2
     fem-reference two-body --lambda1 L1 --lambda2 L2 [--refine K] [--json] [--vtu PATH] [--png PATH]
     fem-reference crosscheck [--refine K] [--no-locate] [--json] [--png PATH]
+    fem-reference state STATE.npz --diffusivity KAPPA [--contacts hottest:N|all] [--vtu DIR] [--json]
+    fem-reference conductance-table [--base-cells N] [--json]
+
+``state`` runs the FEM on the contacts of a saved chain state (PHYSICS.md §9, physical
+units: temperatures in K): see :func:`fem_reference.chain.state_crosscheck`.
 
 Exit codes: 0 success, 1 solver failure (one line on stderr), 2 bad input
 (one line on stderr, no traceback).
@@ -81,6 +86,18 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--no-locate", action="store_true", help="interpolate the 1%%/5%% limits instead of root finding")
     c.add_argument("--json", action="store_true")
     c.add_argument("--png", metavar="PATH", help="plot of the table")
+
+    s = sub.add_parser("state", help="FEM on the contacts of a saved chain state (mdrflash slide --save)")
+    s.add_argument("state", metavar="STATE", help="state file (.npz)")
+    s.add_argument("--diffusivity", type=_float, required=True, help="elastomer thermal diffusivity kappa [m^2/s]")
+    s.add_argument("--contacts", default="hottest:3", help="'hottest:N' (default hottest:3) or 'all'")
+    s.add_argument("--refine", type=_nonneg_int, default=0, help="refinement level K of the FEM meshes")
+    s.add_argument("--vtu", metavar="DIR", help="write each contact's field to DIR/contact_<k>.vtu")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+
+    t2 = sub.add_parser("conductance-table", help="g_iso(Pe) of the moving isothermal disk (Richardson-extrapolated)")
+    t2.add_argument("--base-cells", type=_nonneg_int, default=12, help="cells per quarter turn of the coarsest mesh")
+    t2.add_argument("--json", action="store_true")
     return p
 
 
@@ -95,6 +112,21 @@ def _run(args) -> dict:
     from fem_reference.provenance import provenance
 
     start = time.perf_counter()
+    if args.command == "state":
+        from fem_reference.chain import load_state, parse_contacts, state_crosscheck
+
+        parse_contacts(args.contacts)  # bad --contacts fails before any work
+        if not (args.diffusivity > 0 and args.diffusivity < float("inf")):
+            raise ValueError(f"diffusivity must be a finite number > 0 [m^2/s], got {args.diffusivity!r}")
+        try:
+            state = load_state(args.state)
+        except (OSError, KeyError) as exc:
+            raise ValueError(f"cannot read state file {args.state!r}: {exc}") from None
+        return state_crosscheck(state, args.diffusivity, contacts=args.contacts, vtu_dir=args.vtu, refine=args.refine)
+    if args.command == "conductance-table":
+        from fem_reference.crosscheck import conductance_table
+
+        return conductance_table(base_cells=args.base_cells or None)
     if args.command == "crosscheck":
         from fem_reference.crosscheck import DEFAULT_PECLETS, winkler_crosscheck
 
@@ -130,6 +162,19 @@ def _run(args) -> dict:
 
 
 def _print_human(out: dict) -> None:
+    if "contacts" in out:
+        print(f"heat outside contacts: {out['heat_outside_contacts_fraction']:.4g} of {out['total_heat']:.4g} W")
+        print(f"{'centre um':>10} {'a um':>7} {'Pe':>8} {'Q W':>10} {'FEM mean/max K':>20} {'Winkler mean/max K':>20} {'Peclet mean/max K':>20}")
+        for c in out["contacts"]:
+            def pair(d):
+                return "-" if d is None else f"{d['mean_dT']:.4g}/{d['max_dT']:.4g}"
+            print(f"{c['centre'] * 1e6:10.2f} {c['half_width'] * 1e6:7.2f} {c['peclet']:8.3g} {c['heat_flow']:10.3e} "
+                  f"{pair(c['fem']):>20} {pair(c['winkler']):>20} {pair(c['peclet_aware']):>20}")
+        return
+    if "rows" in out and "pe0" in out:
+        for r in out["rows"]:
+            print(f"{r['peclet']:8.3g} {r['extrapolated']:.7g} (order {r['order']:.2f}, {r['order_used']})")
+        return
     if "rows" in out:
         print(f"{'Pe':>8} {'Q/(4a lam dT)':>14} {'corrected':>10} {'1+2Pe/pi':>9} {'dofs':>7} {'s':>6}")
         for r in out["rows"]:

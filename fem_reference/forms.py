@@ -149,13 +149,15 @@ def supg_tau(basis: skfem.CellBasis, peclet: float) -> np.ndarray:
     if peclet == 0.0:
         return np.zeros((basis.nelems, nqp))
     b = 2.0 * peclet
-    s = np.zeros(basis.nelems)
+    s1 = np.zeros(basis.nelems)  # sum_a |d phi_a/dx|, so that h_b = 2/s1 and Pe_h = b/s1
     for phi in basis.basis:
-        s += np.abs(b * phi[0].grad[0][:, 0])
-    h_b = 2.0 * b / s
-    pe_h = b * h_b / 2.0
-    xi = np.where(pe_h > 1e-3, 1.0 / np.tanh(np.maximum(pe_h, 1e-3)) - 1.0 / np.maximum(pe_h, 1e-3), pe_h / 3.0)
-    tau = h_b / (2.0 * b) * xi
+        s1 += np.abs(phi[0].grad[0][:, 0])
+    pe_h = b / s1
+    big = pe_h > 1e-3
+    xi_over_pe = np.where(big, (1.0 / np.tanh(np.maximum(pe_h, 1e-3)) - 1.0 / np.maximum(pe_h, 1e-3)) / np.maximum(pe_h, 1e-3),
+                          (1.0 - pe_h**2 / 15.0) / 3.0)
+    # tau = h_b/(2b) xi = xi/(b s1) = (xi/Pe_h)/s1**2: finite for any b > 0 (no overflow at tiny Pe)
+    tau = xi_over_pe / s1**2
     return np.repeat(tau[:, None], nqp, axis=1)
 
 

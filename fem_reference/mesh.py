@@ -68,6 +68,7 @@ __all__ = [
     "meridian_mesh",
     "two_body_meridian_mesh",
     "half_space_mesh_3d",
+    "two_body_mesh_3d",
     "disk_aligned_nu",
     "resolution",
 ]
@@ -585,4 +586,61 @@ def half_space_mesh_3d(
         grid_index=np.vstack([ij_i, ij_j, ij_k]),
         body=np.ones(mesh.nelements, dtype=int),
         outer_nodes_by_body={1: outer_nodes},
+    )
+
+
+def two_body_mesh_3d(
+    n_nu: int = N_NU_3D,
+    outer_radius: float = 12.0,
+    n_phi: int | None = None,
+    mu_c: float = MU_C,
+    mu_first: float = 1.0,
+    nu: np.ndarray | None = None,
+) -> Mesh3D:
+    """3D half-domain mesh (``y >= 0``) of two bodies joined only through the disk.
+
+    Body 1 is :func:`half_space_mesh_3d` (``z < 0``), body 2 its mirror image in
+    ``z`` (``z > 0``). They share the disk nodes; outside the disk each keeps its own
+    copy of the plane ``z = 0`` (an insulating slit), as in :func:`two_body_meridian_mesh`.
+
+    Returns
+    -------
+    Mesh3D
+        ``body`` is 1 or 2 per element; ``outer_nodes_by_body`` and ``outer_facets``
+        cover both bodies; ``disk_facets`` are the (interior) disk facets;
+        ``grid_index`` of body-2 nodes is that of their mirror images.
+    """
+    lower = half_space_mesh_3d(n_nu, outer_radius, n_phi=n_phi, mu_c=mu_c, mu_first=mu_first, nu=nu)
+    p1 = lower.mesh.p
+    n1 = p1.shape[1]
+    gi = lower.grid_index
+    shared = gi[0] == 0  # the disk (mu = 0)
+    copy = np.nonzero(~shared)[0]
+    new = np.arange(n1)
+    new[copy] = n1 + np.arange(copy.size)
+    p2 = p1[:, copy] * np.array([[1.0], [1.0], [-1.0]])
+    p = np.hstack([p1, p2])
+    t1 = lower.mesh.t
+    t2 = new[t1]
+    t = _orient(p, np.hstack([t1, t2]))
+    mesh = skfem.MeshTet(np.ascontiguousarray(p), np.ascontiguousarray(t), sort_t=False)
+    body = np.concatenate([np.ones(t1.shape[1], int), 2 * np.ones(t2.shape[1], int)])
+    outer1 = lower.outer_nodes_by_body[1]
+    outer2 = new[outer1]
+    disk_mask = np.zeros(mesh.nvertices, dtype=bool)
+    disk_mask[lower.disk_nodes] = True
+    disk_facets = np.nonzero(np.all(disk_mask[mesh.facets], axis=0))[0]
+    grid_index = np.hstack([gi, gi[:, copy]])
+    return Mesh3D(
+        mesh=mesh,
+        grid=lower.grid,
+        n_phi=lower.n_phi,
+        disk_nodes=lower.disk_nodes,
+        disk_facets=disk_facets,
+        outer_facets=np.concatenate([_facets_with_nodes(mesh, outer1), _facets_with_nodes(mesh, outer2)]),
+        surface_facets=lower.surface_facets,
+        surface_nodes=lower.surface_nodes,
+        grid_index=grid_index,
+        body=body,
+        outer_nodes_by_body={1: outer1, 2: outer2},
     )

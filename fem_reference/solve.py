@@ -54,8 +54,10 @@ __all__ = [
     "LinearSolver",
     "DiskResult",
     "TwoBodyResult",
+    "InterfaceHeatResult",
     "disk",
     "two_body",
+    "interface_heat",
     "boundary_layer_first_step",
     "clear_cache",
     "p1_gradients",
@@ -1053,3 +1055,205 @@ def two_body(
         surface_nodes=m.surface_nodes,
         body=m.body,
     )
+
+
+# --------------------------------------------------------------------------- heat generated at the interface
+
+
+@dataclass
+class InterfaceHeatResult:
+    """Two bodies heated by a flux generated at their common disk (frictional heat).
+
+    Attributes
+    ----------
+    lambda1, lambda2 : float
+        Conductivities of body 1 (``z < 0``, the elastomer, streaming at ``Pe``) and body 2
+        (``z > 0``, the counter body, at rest) [W m^-1 K^-1].
+    peclet : float
+        ``Pe`` of body 1.
+    method : str
+        ``"axisymmetric"`` (Pe = 0) or ``"3d"``.
+    radius : float
+        ``a`` [m].
+    heat_flow, heat_flow_1, heat_flow_2 : float
+        Generated heat and the parts entering body 1 and body 2 [W].
+    mean_temperature, max_temperature : float
+        Mean and maximum interface (disk) temperature [K]; far fields at 0.
+    cells, dofs, seconds, residual
+        Mesh cells per quarter turn, nodes, wall time [s], backward error.
+    mesh, temperature_field, disk_nodes, body
+        The field, for export.
+    """
+
+    lambda1: float
+    lambda2: float
+    peclet: float
+    method: str
+    radius: float
+    heat_flow: float
+    heat_flow_1: float
+    heat_flow_2: float
+    mean_temperature: float
+    max_temperature: float
+    cells: int
+    dofs: int
+    seconds: float
+    residual: float
+    mesh: skfem.Mesh = field(repr=False)
+    temperature_field: np.ndarray = field(repr=False)
+    disk_nodes: np.ndarray = field(repr=False)
+    body: np.ndarray = field(repr=False)
+
+    bc = "interface-heat"
+
+    @property
+    def conductance_ratio(self) -> float:
+        """``Q / (4 a (lambda1 + lambda2) T_mean)`` (1 at Pe = 0 for an isothermal interface)."""
+        return self.heat_flow / (4.0 * self.radius * (self.lambda1 + self.lambda2) * self.mean_temperature)
+
+    @property
+    def points(self) -> np.ndarray:
+        """Node coordinates in 3D [m] (axisymmetric: the meridian plane ``y = 0``)."""
+        p = self.mesh.p * self.radius
+        if p.shape[0] == 2:
+            return np.vstack([p[0], np.zeros_like(p[0]), p[1]])
+        return p
+
+    @property
+    def heat_flux_field(self) -> np.ndarray:
+        """Element heat flux ``-lambda grad T`` [W m^-2], shape (3, nelements)."""
+        lam = np.where(self.body == 1, self.lambda1, self.lambda2)
+        g = p1_gradients(self.mesh, self.temperature_field) / self.radius
+        if g.shape[0] == 2:
+            g = np.vstack([g[0], np.zeros_like(g[0]), g[1]])
+        return -lam * g
+
+    def as_dict(self) -> dict:
+        """Scalar results as a JSON-serialisable dict."""
+        return {"bc": self.bc, "lambda1": self.lambda1, "lambda2": self.lambda2, "peclet": self.peclet,
+                "method": self.method, "radius": self.radius, "heat_flow": self.heat_flow,
+                "heat_flow_1": self.heat_flow_1, "heat_flow_2": self.heat_flow_2,
+                "mean_temperature": self.mean_temperature, "max_temperature": self.max_temperature,
+                "conductance_ratio": self.conductance_ratio, "cells": self.cells, "dofs": self.dofs,
+                "seconds": self.seconds, "residual": self.residual}
+
+
+def interface_heat(
+    lambda1: float,
+    lambda2: float,
+    radial_flux,
+    peclet: float = 0.0,
+    radius: float = 1.0,
+    refine: int = 0,
+    base_cells: int | None = None,
+    outer_radius: float | None = None,
+    solver: str = "auto",
+) -> InterfaceHeatResult:
+    """Heat generated at the disk between two half-spaces; the elastomer (body 1) may stream.
+
+    The interface carries the generated flux ``q(r)`` (``radial_flux``, exact load as in
+    :func:`disk`); it leaves into both bodies at their common interface temperature, which the
+    solution finds (both bodies share the disk nodes, an insulating slit elsewhere). Body 1
+    (``z < 0``, ``lambda1``) streams at ``Pe`` (3D, SUPG), body 2 (``z > 0``, ``lambda2``) is at
+    rest (the counter body sees its contacts at rest, PHYSICS.md §9); both far fields at 0.
+    At Pe = 0 it is the single body with ``lambda1 + lambda2`` exactly (each body takes the
+    share ``lambda_b/(lambda1 + lambda2)`` of the flux, at the same temperature): the
+    parallel law ``Q = 4 a Delta T (lambda1 g + lambda2)`` of §9 with ``g = 1``.
+
+    Parameters
+    ----------
+    lambda1, lambda2 : float
+        Conductivities [W m^-1 K^-1], finite and > 0.
+    radial_flux : object
+        The generated flux, ``flux_moments(rho0, rho1)`` as for ``bc="radial-flux"`` of :func:`disk`.
+    peclet : float
+        ``Pe`` of body 1 in ``[0, PECLET_MAX]`` (axisymmetric at 0, 3D otherwise).
+    radius : float
+        ``a`` [m].
+    refine, base_cells, outer_radius, solver
+        As in :func:`disk`.
+
+    Returns
+    -------
+    InterfaceHeatResult
+    """
+    start = time.perf_counter()
+    l1 = _check_positive("lambda1", lambda1)
+    l2 = _check_positive("lambda2", lambda2)
+    pe = _check_peclet(peclet)
+    a = _check_positive("radius", radius)
+    _check_radial_flux(radial_flux)
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    three_d = pe > 0.0
+    refine, n_nu = _cells(refine, base_cells, three_d=three_d)
+    if outer_radius is None:
+        outer_radius = OUTER_RADIUS_3D if three_d else OUTER_RADIUS_2D
+    outer_radius = _check_outer_radius(outer_radius)
+    with single_threaded_blas():
+        if three_d:
+            m = fmesh.two_body_mesh_3d(n_nu, outer_radius, mu_first=boundary_layer_first_step(pe))
+            e = ElementTetP1()
+            mesh = m.mesh
+            forms_by_body = {1: (l1, pe), 2: (l2, 0.0)}
+            K = None
+            K1 = None
+            for b, (lam_b, pe_b) in forms_by_body.items():
+                basis = Basis(mesh, e, intorder=1, elements=np.nonzero(m.body == b)[0])
+                Kb = asm(forms.convection_diffusion, basis, pe=pe_b)
+                if pe_b > 0:
+                    Kb = Kb + asm(forms.supg, basis, pe=pe_b, tau=forms.supg_tau(basis, pe_b))
+                Kb = lam_b * Kb
+                if b == 1:
+                    K1 = Kb
+                nodes = m.outer_nodes_by_body[b]
+                mask = np.zeros(mesh.nvertices, bool)
+                mask[nodes] = True
+                fac = m.outer_facets[np.all(mask[mesh.facets[:, m.outer_facets]], axis=0)]
+                fb = FacetBasis(mesh, e, facets=fac, intorder=3)
+                Kb = Kb + lam_b * asm(forms.robin_moving_source, fb, pe=pe_b)
+                K = Kb if K is None else K + Kb
+            D = m.disk_nodes
+            gi = m.grid_index
+            rho = np.sin(m.grid.nu)
+            A = _radial_weights(rho, radial_flux)
+            dphi = np.pi / m.n_phi
+            wphi = np.full(m.n_phi + 1, dphi)
+            wphi[[0, -1]] *= 0.5
+            j, k = gi[1, D], gi[2, D]
+            B = np.where(j == 0, np.pi, wphi[k])
+            f = np.zeros(mesh.nvertices)
+            f[D] = a * A[j] * B
+            w = _radial_weights(rho)[j] * B
+            sym = 2.0  # half domain
+        else:
+            m = fmesh.two_body_meridian_mesh(n_nu, outer_radius)
+            e = ElementTriP1()
+            mesh = m.mesh
+            basis = Basis(mesh, e, intorder=2)
+            kcell = np.where(m.body == 1, l1, l2)[:, None] * np.ones((1, basis.X.shape[1]))
+            K = asm(forms.diffusion_axisymmetric, basis, k=kcell)
+            for b, lam_b in ((1, l1), (2, l2)):
+                nodes = m.outer_nodes_by_body[b]
+                mask = np.zeros(mesh.nvertices, bool)
+                mask[nodes] = True
+                fac = m.outer_facets[np.all(mask[mesh.facets[:, m.outer_facets]], axis=0)]
+                fb = FacetBasis(mesh, e, facets=fac, intorder=3)
+                K = K + asm(forms.robin_monopole_axisymmetric, fb, k=lam_b)
+            basis1 = Basis(mesh, e, intorder=2, elements=np.nonzero(m.body == 1)[0])
+            K1 = asm(forms.diffusion_axisymmetric, basis1, k=l1)
+            D = m.disk_nodes
+            rho = mesh.p[0, D]
+            f = np.zeros(mesh.nvertices)
+            f[D] = a * _radial_weights(rho, radial_flux)
+            w = _radial_weights(rho)
+            sym = 2.0 * np.pi
+        T, res = LinearSolver(K, solver if three_d or solver != "auto" else "direct").solve(f)
+    q_total = sym * a * float(f.sum())
+    q1 = sym * a * float(np.sum((K1 @ T)[D]))
+    return InterfaceHeatResult(
+        lambda1=l1, lambda2=l2, peclet=pe, method="3d" if three_d else "axisymmetric", radius=a,
+        heat_flow=q_total, heat_flow_1=q1, heat_flow_2=q_total - q1,
+        mean_temperature=float(np.dot(T[D], w) / w.sum()), max_temperature=float(np.max(T[D])),
+        cells=n_nu, dofs=int(mesh.nvertices), seconds=time.perf_counter() - start, residual=res,
+        mesh=mesh, temperature_field=T, disk_nodes=D, body=m.body)

@@ -44,6 +44,7 @@ Nomenclature
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -65,6 +66,10 @@ __all__ = [
     "PARTITIONS",
     "step_mean_temperature",
     "uniform_flux_mean_ratio",
+    "peclet_conductance_factor",
+    "PECLET_AWARE_METHOD",
+    "JAEGER_CONSTANT",
+    "PECLET_MAX",
 ]
 
 PARTITIONS = ("series", "parallel")
@@ -598,8 +603,9 @@ def _psi(c):
     lo, hi = edges[:-1, None], edges[1:, None]
     phi = (0.5 * (hi - lo) * (g + 1.0) + lo).ravel()
     wphi = (0.5 * (hi - lo) * gw).ravel()
-    z = 1.0 + 1j * c[..., None] * np.sin(phi)
-    return np.sum(np.real(z ** -0.5) * wphi, axis=-1)
+    u2 = (c[..., None] * np.sin(phi)) ** 2
+    inv = 1.0 / np.sqrt(1.0 + u2)  # |1 + i u|^(-1): Re (1 + i u)^(-1/2) = |.|^(-1/2) cos(arg/2)
+    return np.sum(np.sqrt(inv) * np.sqrt(0.5 * (1.0 + inv)) * wphi, axis=-1)
 
 
 def _wavenumber_grid(peclet):
@@ -640,17 +646,26 @@ def step_mean_temperature(beta, peclet):
     ndarray
         ``M(β, Pe)``, same shape as ``beta``.
     """
-    from scipy import special
-
     b = np.asarray(beta, dtype=float)
     pe = float(peclet)
     static = np.arcsin(np.clip(b, 0.0, 1.0)) + b * _sqrt_diff(1.0, np.clip(b, 0.0, 1.0))
     if pe == 0.0:
         return static
+    k, kern = _moving_kernel(pe)
+    return static + (4.0 / np.pi) * np.sin(np.multiply.outer(b, k)) @ kern
+
+
+@functools.lru_cache(maxsize=512)
+def _moving_kernel(pe: float):
+    """Nodes ``k`` and weights ``J1(k)/k² [ψ(2Pe/k) - π/2] dk`` of :func:`step_mean_temperature` (cached per Pe)."""
+    from scipy import special
+
     k, wk = _wavenumber_grid(pe)
     bracket = _psi(2.0 * pe / k) - 0.5 * np.pi
     kern = special.j1(k) / k**2 * bracket * wk
-    return static + (4.0 / np.pi) * np.sin(np.multiply.outer(b, k)) @ kern
+    k.setflags(write=False)
+    kern.setflags(write=False)
+    return k, kern
 
 
 def uniform_flux_mean_ratio(peclet):
@@ -679,3 +694,210 @@ def uniform_flux_mean_ratio(peclet):
     area = 2.0 * np.arccos(s / 2.0) - 0.5 * s * np.sqrt(np.maximum(4.0 - s * s, 0.0))
     mean = np.sum(area * special.i0e(np.multiply.outer(pe, s)) * 4.0 * t * w, axis=-1) / np.pi
     return (8.0 / (3.0 * np.pi)) / mean
+
+
+# --------------------------------------------------------------------------------------------
+# the moving isothermal disk: g_iso(Pe) = Q/(4 a λ ΔT)
+# --------------------------------------------------------------------------------------------
+
+#: Jaeger's high-Pe constant of the isothermal disk, ``g_iso -> B(1/2, 5/4) sqrt(Pe/π)``
+#: (1D conduction into each strip during its transit, integrated over the disk)
+JAEGER_CONSTANT = 0.9862434983737286
+#: Pe range of :func:`disk_conductance_ratio`
+PECLET_MAX = 100.0
+
+#: ``g_iso(Pe)`` of the moving isothermal disk, FEM (3D, SUPG) Richardson-extrapolated.
+#: Source: ``fem_reference.crosscheck.conductance_table(TABLE_PECLETS, refines=(0, 1, 2),
+#: base_cells=12)`` (meshes of 12, 17 and 24 cells per quarter turn; the ratio divided by the
+#: same mesh's Pe = 0 value before extrapolation, which removes the error shared with Pe = 0;
+#: boundary-layer subdivision above Pe = 10). Provenance: see CONDUCTANCE_TABLE_PROVENANCE.
+CONDUCTANCE_TABLE = {
+    "peclet": (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0),
+    "g_iso": (1.006341, 1.01263, 1.031187, 1.061156, 1.118106, 1.269808, 1.480575, 1.816911,
+              2.542857, 3.401543, 4.647776, 7.16199, 10.02741),
+}
+#: how the table was made (values to 7 digits; the extrapolation moved the finest mesh's value by
+#: 4e-5 at Pe = 0.01 up to 0.43 % at Pe = 100; the same procedure at Pe = 0 gives 1.00029 for the
+#: exact 1)
+CONDUCTANCE_TABLE_PROVENANCE = ("fem_reference.crosscheck.conductance_table(base_cells=12); mdrflash 0.1.0, "
+                                "commit e2e5ca2c3aad992b9adc909205bb494f44e3817e-dirty (this branch, h-fem), "
+                                "Python 3.11.7, 2026-12-16, 347 s on 2 shared cores")
+
+
+def _blend(pe):
+    """``f0(Pe) = sqrt(1 + C² Pe) + (2/π - C²/2) Pe/(1 + Pe)``: exact ``1 + 2Pe/π`` slope, ``C sqrt(Pe)`` growth."""
+    c2 = JAEGER_CONSTANT**2
+    return np.sqrt(1.0 + c2 * pe) + (2.0 / np.pi - 0.5 * c2) * pe / (1.0 + pe)
+
+
+def conductance_ratio_interpolant(peclets, values):
+    """Interpolant of ``g_iso`` through a table, with both exact limits built in.
+
+    ``g(Pe) = f0(Pe) exp(S(Pe))``: ``f0`` (:func:`_blend`) has the exact small-Pe expansion
+    ``1 + 2Pe/π + O(Pe²)`` and grows like ``C sqrt(Pe)`` (Jaeger, :data:`JAEGER_CONSTANT`);
+    ``S = ln(g/f0)`` is a cubic spline in ``ln Pe`` through the table and, below its first
+    node ``Pe_1``, ``S(Pe_1) (Pe/Pe_1)²`` (so ``g(0) = 1`` and ``g'(0) = 2/π`` exactly).
+
+    Parameters
+    ----------
+    peclets, values : array_like
+        Table nodes ``Pe > 0`` (increasing, at least 4) and ``g_iso`` there.
+
+    Returns
+    -------
+    callable
+        ``g(pe)`` for ``0 <= pe <= peclets[-1]`` (array in, array out).
+    """
+    from scipy.interpolate import CubicSpline
+
+    pe = np.asarray(peclets, dtype=float)
+    g = np.asarray(values, dtype=float)
+    if pe.ndim != 1 or pe.size < 4 or pe.size != g.size or np.any(np.diff(pe) <= 0) or pe[0] <= 0:
+        raise ParameterError("need at least 4 increasing Pe > 0 with one value each")
+    spline = CubicSpline(np.log(pe), np.log(g / _blend(pe)))
+    s_first = float(np.log(g[0] / _blend(pe[0])))
+
+    def g_iso(p):
+        p = np.asarray(p, dtype=float)
+        small = p < pe[0]
+        with np.errstate(divide="ignore"):
+            s = np.where(small, s_first * (p / pe[0]) ** 2, spline(np.log(np.maximum(p, pe[0]))))
+        return _blend(p) * np.exp(s)
+
+    return g_iso
+
+
+def _check_peclet(peclet, upper=PECLET_MAX):
+    try:
+        pe = np.asarray(peclet, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"peclet must be a number in [0, {upper:g}], got {peclet!r}") from None
+    if not np.all(np.isfinite(pe)) or np.any(pe < 0) or np.any(pe > upper):
+        raise ParameterError(f"peclet must be in [0, {upper:g}], got {peclet!r}")
+    return pe
+
+
+_G_ISO = []
+
+
+def disk_conductance_ratio(peclet):
+    """``g_iso(Pe) = Q/(4 a λ ΔT)`` of an isothermal disk on a half-space streaming at Pe (PHYSICS.md §9).
+
+    ``1 + 2Pe/π + O(Pe²)`` for small Pe (matched asymptotics), ``→ 0.98624 sqrt(Pe)`` for
+    large Pe (Jaeger); in between the FEM table :data:`CONDUCTANCE_TABLE` through
+    :func:`conductance_ratio_interpolant` (within 0.3 % of the FEM's Richardson values).
+
+    Parameters
+    ----------
+    peclet : array_like
+        ``Pe = v0 a/(2κ)`` in ``[0, 100]`` (v0 [m/s], contact radius a [m], κ [m²/s]).
+
+    Returns
+    -------
+    ndarray or float
+        ``g_iso`` (a float for a scalar input).
+
+    Raises
+    ------
+    ParameterError
+        Pe outside ``[0, 100]`` or not finite.
+    """
+    pe = _check_peclet(peclet)
+    if not _G_ISO:
+        _G_ISO.append(conductance_ratio_interpolant(CONDUCTANCE_TABLE["peclet"], CONDUCTANCE_TABLE["g_iso"]))
+    out = _G_ISO[0](pe)
+    return float(out) if out.ndim == 0 else out
+
+
+# --------------------------------------------------------------------------------------------
+# heat partition between the two bodies
+# --------------------------------------------------------------------------------------------
+
+def interface_conductivity(lambda_elastomer, lambda_rigid, factor=1.0, partition="series"):
+    """Effective conductivity of a contact for the Winkler rule ``T - T0 = p/(2 λ_eff dx)`` [W/(m K)].
+
+    ``"series"`` (Eq. 37, the paper's): ``1/λ_eff = 1/(g λ_elastomer) + 1/λ_rigid``, the
+    conductance of a passage *through* the contact. ``"parallel"`` (PHYSICS.md §9): heat generated
+    *at* the interface leaves into both bodies at the interface temperature, so
+    ``λ_eff = g λ_elastomer + λ_rigid`` (``Q = 4 a ΔT (λ_e g + λ_r)``). ``g`` is the elastomer's
+    Péclet factor (the counter body sees its contacts at rest).
+
+    Parameters
+    ----------
+    lambda_elastomer : float
+        λ of the elastomer [W/(m K)], > 0.
+    lambda_rigid : float
+        λ of the counter body [W/(m K)], > 0; ``inf`` allowed (series: ``g λ_e``; parallel: ``inf``,
+        no temperature rise).
+    factor : array_like
+        Péclet factor ``g >= 1`` of the elastomer side (1: at rest).
+    partition : {"series", "parallel"}
+
+    Returns
+    -------
+    ndarray or float
+    """
+    le = float(lambda_elastomer)
+    lr = float(lambda_rigid)
+    if not (math.isfinite(le) and le > 0):
+        raise ParameterError(f"lambda_elastomer must be finite and > 0 [W/(m K)], got {lambda_elastomer!r}")
+    if not (lr > 0 and not math.isnan(lr)):
+        raise ParameterError(f"lambda_rigid must be in (0, inf] [W/(m K)], got {lambda_rigid!r}")
+    g = np.asarray(factor, dtype=float)
+    if not np.all(np.isfinite(g)) or np.any(g <= 0):
+        raise ParameterError(f"factor must be finite and > 0, got {factor!r}")
+    if partition == "series":
+        out = 1.0 / (1.0 / (g * le) + 1.0 / lr)
+    elif partition == "parallel":
+        out = g * le + lr
+    else:
+        raise ParameterError(f"partition must be one of {PARTITIONS}, got {partition!r}")
+    return float(out) if out.ndim == 0 else out
+
+
+# --------------------------------------------------------------------------------------------
+# the Péclet-aware chain's conductance factor
+# --------------------------------------------------------------------------------------------
+
+#: how ``fem_reference`` labels the Péclet-aware temperatures until ``slide(conductance="peclet")`` exists
+PECLET_AWARE_METHOD = ("fixed heat: T3/g(Pe), g = peclet_conductance_factor (uniform-flux mean ratio); "
+                       "provisional until slide(..., conductance='peclet') exists")
+
+
+def peclet_conductance_factor(peclet, profile=None):
+    """Conductance factor ``g(Pe)`` of a contact on the elastomer side: sites conduct ``2 λ dx g``.
+
+    The chain prescribes heat and asks for temperature, so ``g`` is a ratio of mean temperatures at
+    fixed heat, ``T̄(0)/T̄(Pe)``, not the isothermal conductance ratio. Default (``profile=None``):
+    that of the uniformly heated disk (:func:`uniform_flux_mean_ratio`); with ``profile`` the
+    contact's own flux (:meth:`StepProfile.moving_disk_mean`, exact for its symmetrised heat).
+
+    Measured with the FEM on nine real contacts (H = 0, 0.7, 2; 1-98 sites; both power models;
+    mean and maximum disk temperature of the 3D half-space heated by each contact's MDR flux,
+    Pe = 0.01-10), the Péclet-aware mean ``T̄3/g`` is within +/-3 % of the FEM mean for every
+    Pe <= 10 with the default factor (the isothermal ``g_iso`` overestimates the mean by up to
+    +20 % at Pe = 10; the shape-aware factor is exact to the FEM's 0.2 %). No single factor per
+    contact reproduces the maximum: the 3D maximum (at the trailing edge) falls much less than
+    the mean (``T3max/g`` is 11 % low at Pe = 0.3, 27 % at Pe = 1 and up to 60 % at Pe = 10).
+
+    Parameters
+    ----------
+    peclet : array_like
+        ``Pe = v0 a/(2κ)`` of the contact in ``[0, 100]`` (v0 [m/s], half-width a [m], κ [m²/s]).
+    profile : StepProfile, optional
+        The contact's symmetrised heat line density ``q1`` (``Contact.heat``), for the
+        shape-aware factor (costs one Fourier quadrature per Pe, ~10 ms once cached).
+
+    Returns
+    -------
+    ndarray or float
+        ``g >= 1`` (1 at Pe = 0).
+    """
+    pe = _check_peclet(peclet)
+    if profile is None:
+        out = uniform_flux_mean_ratio(pe)
+    else:
+        static = profile.moving_disk_mean(0.0, 1.0)
+        out = np.vectorize(lambda p: static / profile.moving_disk_mean(float(p), 1.0) if p > 0 else 1.0)(pe)
+    out = np.asarray(out, dtype=float)
+    return float(out) if out.ndim == 0 else out
