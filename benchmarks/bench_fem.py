@@ -6,7 +6,10 @@ Targets at default settings (issue 4):
 * uniform-flux disk: mean temperature within 1% of the exact integral
   (:func:`fem_reference.analytic.uniform_flux_mean_temperature`) at
   Pe in {0, 0.5, 1, 2, 5};
-* each case in at most 60 s on a 2-core machine.
+* each case in at most 60 s on a 2-core machine;
+* one real chain contact's FEM (``bc="radial-flux"``, its MDR flux) at Pe <= 10 on the default
+  mesh in at most 30 s (issue 13), printed with its ratio to the Pe = 0 axisymmetric solve
+  of the same contact, measured in the same run.
 
 For each case the default mesh is timed, preceded by coarser meshes
 (``base_cells``) so that the output reads as a work-precision table; ``--refine``
@@ -30,6 +33,8 @@ from fem_reference import mesh as fmesh
 from fem_reference.provenance import provenance
 
 TIME_LIMIT = 60.0
+CONTACT_TIME_LIMIT = 30.0
+CONTACT_PECLETS = (1.0, 10.0)
 CASES = [
     # (name, bc, Pe, tolerance)
     ("isothermal Q/(4 a lam dT)", "isothermal", 0.0, 0.005),
@@ -86,6 +91,37 @@ def run(extra_refine: int = 0) -> dict:
             )
     return {"rows": rows, "all_targets_met": ok}
 
+def run_contact() -> dict:
+    """One chain contact (paper set-up, H = 0.7, n = 1024, hottest contact) at Pe = 0 and Pe <= 10."""
+    import mdrflash
+    from fem_reference import chain
+    from mdrflash.conduction import chain_contacts, provisional_state
+
+    mat = mdrflash.Material(1e6, 1e4, lambda_star=1e-6)
+    z = mdrflash.self_affine_profile(1024, 2e-6, 1e-6, 0.7, seed=3)
+    contact = chain_contacts(provisional_state(z, 2e-6, mat, vbar=1.0, Fbar=5.0, isothermal=False)).hottest(1)[0]
+    solve.clear_cache()
+    t0 = time.perf_counter()
+    base = chain.contact_fem(contact, 0.0, mat.lambda_star)
+    baseline = time.perf_counter() - t0
+    rows = [{"peclet": 0.0, "method": base.method, "dofs": base.dofs, "seconds": baseline, "ratio": 1.0,
+             "passed": None}]
+    print(f"contact ({contact.sites.size} sites) Pe=0    {base.method:12s} dofs={base.dofs:7d} t={baseline:6.2f}s (baseline)")
+    ok = True
+    for pe in CONTACT_PECLETS:
+        solve.clear_cache()  # mesh and assembly included
+        t0 = time.perf_counter()
+        r = chain.contact_fem(contact, pe, mat.lambda_star)
+        seconds = time.perf_counter() - t0
+        passed = seconds <= CONTACT_TIME_LIMIT
+        ok &= passed
+        rows.append({"peclet": pe, "method": r.method, "dofs": r.dofs, "seconds": seconds,
+                     "ratio": seconds / baseline, "passed": passed})
+        print(f"contact ({contact.sites.size} sites) Pe={pe:<4g} {r.method:12s} dofs={r.dofs:7d} t={seconds:6.2f}s "
+              f"= {seconds / baseline:6.1f} x baseline {'PASS' if passed else 'FAIL'}", flush=True)
+    return {"rows": rows, "all_targets_met": ok}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--refine", type=int, default=0, help="also run refine levels 1..K (finer than default)")
@@ -93,6 +129,9 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     start = time.perf_counter()
     out = run(args.refine)
+    contact = run_contact()
+    out["contact"] = contact
+    out["all_targets_met"] = out["all_targets_met"] and contact["all_targets_met"]
     total = time.perf_counter() - start
     worst = max(abs(r["relative_error"]) for r in out["rows"] if r["default"])
     slowest = max(r["seconds"] for r in out["rows"] if r["default"])

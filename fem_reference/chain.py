@@ -14,7 +14,8 @@ Three disk temperatures per contact, each ``{"mean_dT", "max_dT"}`` [K]:
 ``peclet_aware``
     The same for the Péclet-aware chain. Until ``slide(..., conductance="peclet")`` exists
     this is the *fixed-heat* estimate ``T3/g`` with the shipped factor
-    :func:`mdrflash.conduction.peclet_conductance_factor` (``method`` says which).
+    :func:`mdrflash.conduction.peclet_conductance_factor` of the contact's own heat
+    (``method`` says which; ``factors`` lists the candidates).
 
 Conventions: the contact frame of the FEM has the material streaming along +x; the heat is
 symmetrised, so the chain's own direction (material moving towards -x) does not enter. The
@@ -220,15 +221,15 @@ def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu
         row = {"index": heat.contacts.index(ct), "centre": ct.centre, "half_width": ct.half_width,
                "peclet": pe, "heat_flow": ct.heat_flow, "trailing_heat": ct.trailing_heat,
                "heat_asymmetry": ct.heat_asymmetry, "temperature_asymmetry": ct.temperature_asymmetry,
-               "sites": int(ct.sites.size), "chain_max_dT": ct.chain_max_dT}
+               "sites": int(ct.sites.size), "chain_max_dT": ct.chain_max_dT, "full_ring": ct.full_ring}
         w = ct.winkler_disk()
         row["winkler"] = _disk_dict(w["mean_dT"], w["max_dT"])
         if pe <= conduction.PECLET_MAX:
-            g = float(conduction.peclet_conductance_factor(pe))
+            g = float(conduction.peclet_conductance_factor(pe, profile=ct.heat))
             row["peclet_aware"] = _disk_dict(w["mean_dT"] / g, w["max_dT"] / g, factor=g,
                                              method=conduction.PECLET_AWARE_METHOD)
-            row["factors"] = {"uniform_flux_mean": g,
-                              "shape_aware_mean": float(conduction.peclet_conductance_factor(pe, profile=ct.heat)),
+            row["factors"] = {"shape_aware_mean": g,
+                              "uniform_flux_mean": float(conduction.peclet_conductance_factor(pe)),
                               "g_iso": float(conduction.disk_conductance_ratio(pe))}
         else:
             row["peclet_aware"] = None

@@ -70,6 +70,7 @@ __all__ = [
     "PECLET_AWARE_METHOD",
     "JAEGER_CONSTANT",
     "PECLET_MAX",
+    "FACTOR_NODES_PER_DECADE",
 ]
 
 PARTITIONS = ("series", "parallel")
@@ -348,6 +349,9 @@ class Contact:
         Relative L2 norm of the odd parts lost by symmetrising ``q1`` and ``T1``.
     chain_max_dT : float
         Largest site temperature rise of the contact (unsymmetrised) [K].
+    full_ring : bool
+        The whole ring is in contact (full contact): a periodic band, not a finite contact; its
+        "disk" of radius ``L/2`` is only a formal image.
     """
 
     centre: float
@@ -362,6 +366,7 @@ class Contact:
     heat_asymmetry: float
     temperature_asymmetry: float
     chain_max_dT: float
+    full_ring: bool = False
 
     def peclet(self, velocity: float, diffusivity: float) -> float:
         """``Pe = v0 a/(2κ)``: velocity [m/s], diffusivity κ [m²/s]."""
@@ -480,7 +485,7 @@ def chain_contacts(state) -> ContactHeat:
             centre=float(c % L), half_width=0.5 * (stop - start), start=start, stop=stop,
             sites=idx[run].copy(), heat_flow=float(np.sum(q1[run] * (x_hi - x_lo))),
             trailing_heat=0.0, heat=heat_prof, temperature=temp_prof, heat_asymmetry=heat_asym,
-            temperature_asymmetry=temp_asym, chain_max_dT=float(np.max(dT[run]))))
+            temperature_asymmetry=temp_asym, chain_max_dT=float(np.max(dT[run])), full_ring=full_ring))
     contacts.sort(key=lambda ct: ct.centre)
     # free heat behind each contact: owner = the first contact upstream (at larger x, cyclic)
     if not full_ring and free_x.size:
@@ -693,7 +698,7 @@ def uniform_flux_mean_ratio(peclet):
     s = 2.0 - 2.0 * t * t  # the (2 - s)^(3/2) end behaviour becomes smooth
     area = 2.0 * np.arccos(s / 2.0) - 0.5 * s * np.sqrt(np.maximum(4.0 - s * s, 0.0))
     mean = np.sum(area * special.i0e(np.multiply.outer(pe, s)) * 4.0 * t * w, axis=-1) / np.pi
-    return (8.0 / (3.0 * np.pi)) / mean
+    return np.where(pe == 0.0, 1.0, (8.0 / (3.0 * np.pi)) / mean)
 
 
 # --------------------------------------------------------------------------------------------
@@ -860,33 +865,63 @@ def interface_conductivity(lambda_elastomer, lambda_rigid, factor=1.0, partition
 # --------------------------------------------------------------------------------------------
 
 #: how ``fem_reference`` labels the Péclet-aware temperatures until ``slide(conductance="peclet")`` exists
-PECLET_AWARE_METHOD = ("fixed heat: T3/g(Pe), g = peclet_conductance_factor (uniform-flux mean ratio); "
-                       "provisional until slide(..., conductance='peclet') exists")
+PECLET_AWARE_METHOD = ("fixed heat: T3/g(Pe), g = peclet_conductance_factor(Pe, profile=contact.heat) "
+                       "(shape-aware mean ratio); provisional until slide(..., conductance='peclet') exists")
+
+
+#: nodes of the shape-aware factor in Pe (16 per decade over [0.01, 100]); between them ln g is
+#: interpolated linearly in ln Pe (error <= 1e-3), below 0.01 linearly in Pe from g(0) = 1
+FACTOR_NODES_PER_DECADE = 16
+_FACTOR_NODES = 10.0 ** (np.arange(-2 * FACTOR_NODES_PER_DECADE, 2 * FACTOR_NODES_PER_DECADE + 1) / FACTOR_NODES_PER_DECADE)
+
+
+def _shape_factor(profile, pe):
+    """Shape-aware ``T̄(0)/T̄(Pe)`` of a step profile on the node grid, interpolated (see above)."""
+    b, c = profile.steps()
+    beta = b / profile.radius
+    static = float(np.sum(c * step_mean_temperature(beta, 0.0)))
+    nodes = _FACTOR_NODES
+    j = np.clip(np.searchsorted(nodes, pe, side="right") - 1, 0, nodes.size - 2)
+    need = np.unique(np.concatenate([j, j + 1]))
+    ln_g = {int(k): math.log(static / float(np.sum(c * step_mean_temperature(beta, float(nodes[k])))))
+            for k in need}
+    lo = np.array([ln_g[int(k)] for k in j])
+    hi = np.array([ln_g[int(k) + 1] for k in j])
+    with np.errstate(divide="ignore"):
+        w = (np.log(np.maximum(pe, nodes[0])) - np.log(nodes[j])) / np.log(nodes[j + 1] / nodes[j])
+    inside = np.exp(lo + w * (hi - lo))
+    below = 1.0 + (math.exp(ln_g[0]) - 1.0) * pe / nodes[0] if 0 in ln_g else inside
+    return np.where(pe < nodes[0], below, inside)
 
 
 def peclet_conductance_factor(peclet, profile=None):
-    """Conductance factor ``g(Pe)`` of a contact on the elastomer side: sites conduct ``2 λ dx g``.
+    """Conductance factor ``g(Pe)`` of a contact on the elastomer side: its sites conduct ``2 λ dx g``.
 
-    The chain prescribes heat and asks for temperature, so ``g`` is a ratio of mean temperatures at
-    fixed heat, ``T̄(0)/T̄(Pe)``, not the isothermal conductance ratio. Default (``profile=None``):
-    that of the uniformly heated disk (:func:`uniform_flux_mean_ratio`); with ``profile`` the
-    contact's own flux (:meth:`StepProfile.moving_disk_mean`, exact for its symmetrised heat).
+    The chain prescribes heat and asks for temperature, so ``g`` is a ratio of mean disk
+    temperatures at fixed heat, ``T̄(0)/T̄(Pe)``, of the contact's own heat distribution
+    (``profile``, its symmetrised ``q1``; :meth:`StepProfile.moving_disk_mean`, exact), which is
+    what the FEM selects (below). Without ``profile``: the uniformly heated disk's ratio
+    (:func:`uniform_flux_mean_ratio`), a shape-blind fallback.
 
-    Measured with the FEM on nine real contacts (H = 0, 0.7, 2; 1-98 sites; both power models;
-    mean and maximum disk temperature of the 3D half-space heated by each contact's MDR flux,
-    Pe = 0.01-10), the Péclet-aware mean ``T̄3/g`` is within +/-3 % of the FEM mean for every
-    Pe <= 10 with the default factor (the isothermal ``g_iso`` overestimates the mean by up to
-    +20 % at Pe = 10; the shape-aware factor is exact to the FEM's 0.2 %). No single factor per
-    contact reproduces the maximum: the 3D maximum (at the trailing edge) falls much less than
-    the mean (``T3max/g`` is 11 % low at Pe = 0.3, 27 % at Pe = 1 and up to 60 % at Pe = 10).
+    Measured with the FEM on 11 real contacts (H = 0, 0.7, 2; 1-98 sites; both power models; the
+    3D half-space heated by each contact's MDR flux, Pe = 0.01-10; FEM corrected by its own
+    same-mesh Pe = 0 error), error of the Péclet-aware mean ``T̄3/g`` against the FEM mean:
+    shape-aware within 0.3 % at every Pe; the uniform-flux ratio within 2.6 % up to Pe = 0.1
+    but -9..+13 % at Pe = 1 and up to +15 % at Pe = 3 (a contact whose heat sits near its centre
+    has a smaller effective radius); the isothermal ``g_iso`` up to +16 % at Pe = 1 and +30 % at
+    Pe = 10. No single factor per contact reproduces the maximum: the 3D maximum (near the
+    trailing edge) falls much less than the mean, so ``T3max/g`` is up to 13 % low at Pe = 0.3,
+    29 % at Pe = 1 and 61 % at Pe = 10 with the shape-aware factor (the isothermal factor, the
+    smallest, is still up to 14 %, 30 % and 53 % low).
 
     Parameters
     ----------
     peclet : array_like
         ``Pe = v0 a/(2κ)`` of the contact in ``[0, 100]`` (v0 [m/s], half-width a [m], κ [m²/s]).
     profile : StepProfile, optional
-        The contact's symmetrised heat line density ``q1`` (``Contact.heat``), for the
-        shape-aware factor (costs one Fourier quadrature per Pe, ~10 ms once cached).
+        The contact's symmetrised heat line density ``q1`` [W/m] (``Contact.heat``). Evaluated on
+        :data:`FACTOR_NODES_PER_DECADE` nodes per decade of Pe and interpolated (error <= 1e-3);
+        each node costs one Fourier quadrature (~0.5 s, cached for all profiles), then ~1 ms.
 
     Returns
     -------
@@ -897,7 +932,6 @@ def peclet_conductance_factor(peclet, profile=None):
     if profile is None:
         out = uniform_flux_mean_ratio(pe)
     else:
-        static = profile.moving_disk_mean(0.0, 1.0)
-        out = np.vectorize(lambda p: static / profile.moving_disk_mean(float(p), 1.0) if p > 0 else 1.0)(pe)
+        out = _shape_factor(profile, np.atleast_1d(pe)).reshape(pe.shape)
     out = np.asarray(out, dtype=float)
     return float(out) if out.ndim == 0 else out

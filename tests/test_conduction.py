@@ -369,3 +369,35 @@ def test_interface_conductivity_series_and_parallel():
             C.interface_conductivity(le, lr, **kwargs)
     with pytest.raises(ParameterError, match="lambda_rigid"):
         C.interface_conductivity(le, 0.0)
+
+
+# --------------------------------------------------------------------------- the Péclet factor
+
+
+def test_peclet_factor_limits_fallback_and_shape():
+    assert C.peclet_conductance_factor(0.0) == pytest.approx(1.0, abs=0)
+    pe = np.array([0.0, 0.1, 1.0, 10.0])
+    np.testing.assert_allclose(C.peclet_conductance_factor(pe), C.uniform_flux_mean_ratio(pe), rtol=1e-15)
+    sp = C.StepProfile([0.0, 0.4e-6, 1e-6], [3.0, 1.0])
+    g = C.peclet_conductance_factor(pe, profile=sp)
+    exact = [sp.moving_disk_mean(0, 1) / sp.moving_disk_mean(p, 1) for p in pe]
+    np.testing.assert_allclose(g, exact, rtol=1e-3)  # node grid + interpolation
+    assert g[0] == pytest.approx(1.0, abs=0) and np.all(np.diff(g) > 0)
+    # the factor depends on the shape only, not on the scale of the heat or of the contact
+    big = C.StepProfile(sp.edges * 7.0, sp.values * 0.1)
+    np.testing.assert_allclose(C.peclet_conductance_factor(pe, profile=big), g, rtol=1e-12)
+    with pytest.raises(ParameterError, match="peclet"):
+        C.peclet_conductance_factor(101.0, profile=sp)
+
+
+def test_full_contact_is_one_ring_contact():
+    z = m.self_affine_profile(256, DX, 1e-6, 0.7, seed=2)
+    from mdrflash.analytic import full_contact_min_force
+
+    fn = 1.5 * full_contact_min_force(z, MAT.stiffness(DX), 50.0)
+    st = C.provisional_state(z, DX, MAT, vbar=50.0, normal_force=fn)
+    assert np.all(st.contact)
+    heat = C.chain_contacts(st)
+    assert len(heat.contacts) == 1 and heat.contacts[0].full_ring
+    assert heat.contacts[0].half_width == pytest.approx(128 * DX, rel=1e-12)
+    assert heat.heat_outside_contacts_fraction == pytest.approx(0.0, abs=1e-12)

@@ -217,3 +217,16 @@ def test_state_cli_bad_files_exit_2(tmp_path, state_file, capsys):
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip")
     assert main(["state", str(junk), "--diffusivity", "1e-7"]) == 2
+
+
+@pytest.mark.slow
+def test_shape_aware_factor_gives_the_fem_mean_of_a_real_contact():
+    # the Péclet-aware mean T3/g against the 3D FEM (its same-mesh Pe = 0 error removed)
+    contact = C.chain_contacts(paper_state(0.7, n=1024)).hottest(1)[0]
+    base = chain.contact_fem(contact, 0.0, MAT.lambda_star, method="3d")
+    t3 = contact.winkler_disk()["mean_dT"]
+    for pe in (0.3, 3.0):
+        r = chain.contact_fem(contact, pe, MAT.lambda_star)
+        fem = r.mean_temperature * t3 / base.mean_temperature
+        g = C.peclet_conductance_factor(pe, profile=contact.heat)
+        assert t3 / g == pytest.approx(fem, rel=0.01)  # measured <= 0.3 % (11 contacts)
