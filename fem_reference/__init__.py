@@ -17,22 +17,29 @@ Conventions
   ``2a`` is ``4 a lambda* Delta T``, so ``conductance_ratio = Q / (4 a lambda T_mean)``.
 
 Layout: :mod:`.mesh` -> :mod:`.forms` -> :mod:`.solve` -> :mod:`.analytic`
--> :mod:`.export`; :mod:`.crosscheck` holds the Winkler cross-check and the
-convergence and domain-size studies, :mod:`.cli` the ``fem-reference`` command.
+-> :mod:`.export`; :mod:`.crosscheck` holds the Winkler cross-check, the
+convergence and domain-size studies and the isothermal-disk conductance table,
+:mod:`.chain` the FEM on the contacts of a chain state (PHYSICS.md §9),
+:mod:`.cli` the ``fem-reference`` command.
 """
 
 from fem_reference.provenance import package_version
 
 __version__ = package_version()
 
-__all__ = ["__version__", "disk", "two_body", "winkler_crosscheck", "write_vtu", "surface_png"]
+__all__ = ["__version__", "disk", "two_body", "interface_heat", "winkler_crosscheck", "state_crosscheck",
+           "load_state", "write_vtu", "surface_png"]
 
 
 def __getattr__(name):  # lazy re-exports: importing the package stays cheap
-    if name in ("disk", "two_body"):
+    if name in ("disk", "two_body", "interface_heat"):
         from fem_reference import solve
 
         return getattr(solve, name)
+    if name in ("state_crosscheck", "load_state"):
+        from fem_reference import chain
+
+        return getattr(chain, name)
     if name == "winkler_crosscheck":
         from fem_reference.crosscheck import winkler_crosscheck
 

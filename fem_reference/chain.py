@@ -198,7 +198,10 @@ def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu
         ``{"contacts": [...], "heat_outside_contacts_fraction", "total_heat", "contact_heat",
         "diffusivity", "conductivity", "velocity", ...provenance}``; per contact ``index,
         centre, half_width, peclet, heat_flow, trailing_heat, heat_asymmetry, fem, winkler,
-        peclet_aware`` (``fem`` is None with ``fem_skipped`` when Pe exceeds ``PECLET_MAX``).
+        peclet_aware, factors`` (``fem`` is None with ``fem_skipped`` when Pe exceeds
+        ``PECLET_MAX``); in 3D also ``fem_corrected``: the FEM times ``T3/FEM(0)`` of the same
+        mesh at rest (removes the mesh error shared with Pe = 0, large for the maximum when it
+        sits on a cusp of ``T3``), with that rest error.
     """
     from mdrflash import conduction
 
@@ -237,6 +240,13 @@ def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu
             r = contact_fem(ct, pe if pe >= PECLET_AT_REST else 0.0, lam, **fem_options)
             row["fem"] = _disk_dict(r.mean_temperature, r.max_temperature, method=r.method, dofs=r.dofs,
                                     seconds=r.seconds, heat_flow=r.heat_flow)
+            if r.method == "3d":  # the same mesh at rest: its error against T3 is shared by every Pe
+                r0 = contact_fem(ct, 0.0, lam, method="3d", mu_first=solve.boundary_layer_first_step(pe),
+                                 **fem_options)
+                row["fem_corrected"] = _disk_dict(r.mean_temperature * w["mean_dT"] / r0.mean_temperature,
+                                                  r.max_temperature * w["max_dT"] / r0.max_temperature,
+                                                  rest_mean_error=r0.mean_temperature / w["mean_dT"] - 1,
+                                                  rest_max_error=r0.max_temperature / w["max_dT"] - 1)
             if vtu_dir is not None:
                 from fem_reference.export import write_vtu
 
@@ -260,7 +270,9 @@ def peclet_factor_study(contacts, peclets, conductivity: float, **fem_options) -
 
     For each contact: the Winkler ``T3`` (mean, max), the 3D FEM at Pe = 0 on the same mesh
     as the moving solves (its deviation from ``T3`` is the mesh error shared by all Pe), and
-    for each Pe the 3D FEM mean and max, raw and *corrected* (times ``T3/FEM(0)``), plus the
+    for each Pe the 3D FEM mean and max, raw and *corrected* (times ``T3/FEM(0)``; the meshes
+    are the same for Pe <= ``solve.BOUNDARY_LAYER_PECLET``, above it the rest solve lacks the
+    boundary-layer subdivision), plus the
     exact shape-aware mean ratio ``T̄(0)/T̄(Pe)`` of the contact's own flux
     (:meth:`mdrflash.conduction.StepProfile.moving_disk_mean`).
 

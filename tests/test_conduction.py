@@ -32,8 +32,9 @@ def slow_temperature(profile, r):
     if r == 0.0:
         return float(profile(0.0))
     pts = [float(np.arcsin(e / r)) for e in profile.edges if 0 < e < r]
+    scale = float(np.max(np.abs(profile.values)))
     v, _ = integrate.quad(lambda t: float(profile(r * np.sin(t))), 0.0, 0.5 * np.pi, points=pts or None,
-                          epsabs=0, epsrel=1e-12, limit=400)
+                          epsabs=1e-13 * scale, epsrel=1e-12, limit=400)
     return 2.0 / np.pi * v
 
 
@@ -136,8 +137,8 @@ def test_disk_mean_against_two_quadratures(seed):
         direct += integrate.quad(f, 0.0, np.sqrt(hi - lo), epsabs=0, epsrel=1e-13, limit=200)[0]
     assert sp.disk_mean() == pytest.approx(2 / a**2 * direct, rel=1e-11)
     # the same mean from T1: (4/(π a²)) ∫_0^a T1(x) sqrt(a² - x²) dx
-    viat1, _ = integrate.quad(lambda x: sp(x) * np.sqrt(a * a - x * x), 0, a, points=pts, limit=200, epsabs=0,
-                              epsrel=1e-13)
+    viat1, _ = integrate.quad(lambda x: sp(x) * np.sqrt(a * a - x * x), 0, a, points=pts, limit=200,
+                              epsabs=1e-14 * np.max(np.abs(sp.values)) * a * a, epsrel=1e-12)
     assert sp.disk_mean() == pytest.approx(4 / (np.pi * a * a) * viat1, rel=1e-10)
 
 

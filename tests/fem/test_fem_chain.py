@@ -172,6 +172,9 @@ def test_state_cli_json_and_vtu(state_file, tmp_path, capsys):
     c = d["contacts"][0]
     assert c["peclet"] > 0 and c["fem"]["method"] == "3d"
     assert c["fem"]["mean_dT"] < c["winkler"]["mean_dT"]  # the moving body removes more heat
+    corr = c["fem_corrected"]
+    assert corr["mean_dT"] == pytest.approx(c["fem"]["mean_dT"] / (1 + corr["rest_mean_error"]), rel=1e-12)
+    assert abs(corr["rest_mean_error"]) < 1e-2
     assert (tmp_path / "contact_0.vtu").stat().st_size > 1000
 
 
@@ -230,3 +233,14 @@ def test_shape_aware_factor_gives_the_fem_mean_of_a_real_contact():
         fem = r.mean_temperature * t3 / base.mean_temperature
         g = C.peclet_conductance_factor(pe, profile=contact.heat)
         assert t3 / g == pytest.approx(fem, rel=0.01)  # measured <= 0.3 % (11 contacts)
+
+
+def test_interface_heat_field_exports_both_bodies(tmp_path):
+    import meshio
+
+    from fem_reference import export
+
+    r = solve.interface_heat(1.0, 3.0, C.StepProfile([0.0, 1.0], [2.0]), base_cells=12)
+    m_ = meshio.read(export.write_vtu(r, tmp_path / "ih.vtu"))
+    assert set(np.unique(m_.cell_data["body"][0])) == {1, 2}
+    assert m_.point_data["temperature"].max() == pytest.approx(r.max_temperature, rel=1e-12)
