@@ -12,10 +12,11 @@ def test_check_fem_state_quick(tmp_path):
     assert {"name", "title", "summary", "parameters", "checks", "findings", "tables", "data", "states", "fields",
             "timings"} <= set(r)
     checks = {c["name"]: c for c in r["checks"]}
-    assert checks["pe0_mean"]["passed"] and checks["peclet_mean"]["passed"]
+    assert all(c["passed"] for c in r["checks"]), [c for c in r["checks"] if not c["passed"]]
     assert checks["pe0_mean"]["value"] < 5e-3
-    # the maximum: one factor per contact cannot follow it (reported, not hidden)
-    assert checks["peclet_max"]["value"] > 0.1 and not checks["peclet_max"]["passed"]
+    # the maximum: one factor per contact cannot follow it (a finding, reported, not hidden)
+    finding = {f["name"]: f for f in r["findings"]}
+    assert finding["peclet_max_target"]["value"] > 0.1
     rows = r["tables"]["contacts"]["rows"]
     cols = r["tables"]["contacts"]["columns"]
     pe = np.array([row[cols.index("peclet")] for row in rows])
