@@ -29,7 +29,6 @@ import sys
 import time
 
 from fem_reference import analytic, solve
-from fem_reference import mesh as fmesh
 from fem_reference.provenance import provenance
 
 TIME_LIMIT = 60.0
@@ -56,7 +55,6 @@ def run(extra_refine: int = 0) -> dict:
     ok = True
     for name, bc, pe, tol in CASES:
         three_d = pe > 0
-        default = fmesh.N_NU_3D if three_d else fmesh.N_NU_2D
         coarse = (12, 16) if three_d else (10, 20)
         levels = [(b, 0) for b in coarse] + [(None, 0)] + [(None, k) for k in range(1, extra_refine + 1)]
         for base, refine in levels:

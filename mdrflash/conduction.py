@@ -54,6 +54,7 @@ from .errors import ParameterError
 
 __all__ = [
     "StepProfile",
+    "symmetrise",
     "Contact",
     "ContactHeat",
     "chain_contacts",
