@@ -12,6 +12,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from .conduction import disk_conductance_ratio  # noqa: F401  (re-exported: the moving disk, §9)
 from .errors import ParameterError, check_finite_positive
 from .surface import _check_hurst, spectral_amplitudes
 
@@ -227,4 +228,3 @@ def theta_exact(B, activation):
             raise ParameterError(f"no self-consistent full-contact temperature for B={B}, "
                                  f"activation={activation}")
     return brentq(g, 0.0, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500)
-from .conduction import disk_conductance_ratio  # noqa: E402,F401  (PHYSICS.md §9; defined in mdrflash.conduction)

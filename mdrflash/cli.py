@@ -125,6 +125,10 @@ def _material_from_args(args):
         kw["lambda_elastomer"] = args.lambda_elastomer
     if getattr(args, "lambda_rigid", None) is not None:
         kw["lambda_rigid"] = args.lambda_rigid
+    if getattr(args, "partition", None) is not None:
+        kw["partition"] = args.partition
+    if getattr(args, "diffusivity", None) is not None:
+        kw["diffusivity"] = args.diffusivity
     if getattr(args, "wlf", None) is not None:
         kw.update(viscosity_law="wlf", wlf_c1=args.wlf[0], wlf_c2=args.wlf[1], T_ref=args.wlf[2])
     return Material(args.shear_modulus, args.viscosity, poisson=args.poisson, T0=args.T0,
@@ -155,7 +159,7 @@ def _cmd_slide(args):
     res = slide(z, dx, mat, velocity=args.velocity, vbar=args.vbar,
                 normal_force=args.normal_force, Fbar=args.Fbar, indentation=args.indentation,
                 isothermal=args.isothermal, power=args.power, elastic_term=args.elastic_term,
-                scheme=args.scheme)
+                scheme=args.scheme, conductance=args.conductance)
     seconds = time.perf_counter() - t
     rows = res if isinstance(res, list) else [res]
     if args.save is not None and len(rows) != 1:
@@ -167,7 +171,7 @@ def _cmd_slide(args):
     # temperatures whenever a conductivity is given (with --isothermal: at fixed viscosity)
     keys = list(rows[0].JSON_KEYS) + (list(rows[0].THERMAL_KEYS) if thermal_given else [])
     keys += [k_ for k_ in ("contact_length", "energy_residual", "released_power", "scheme",
-                           "converged", "n_clipped") if k_ not in keys]
+                           "conductance", "converged", "n_clipped") if k_ not in keys]
     from .provenance import provenance
     params = {k_: v for k_, v in vars(args).items() if k_ != "func"}
     if measured is not None:
@@ -286,6 +290,15 @@ def build_parser():
     s.add_argument("--scheme", choices=("paper", "continuum"), default="paper",
                    help="discretisation: paper (default, contact decided at the sites) or "
                         "continuum (exact between the sites: no force jumps)")
+    s.add_argument("--conductance", choices=("winkler", "peclet"), default="winkler",
+                   help="heat removal of the sites: winkler (default, 2 lambda* dx) or peclet "
+                        "(contacts conduct more as the elastomer streams past; needs "
+                        "--diffusivity)")
+    s.add_argument("--diffusivity", type=float, help="elastomer thermal diffusivity kappa "
+                   "[m^2/s] (Pe = v0 a/(2 kappa) of a contact of half-width a)")
+    s.add_argument("--partition", choices=("series", "parallel"), default=None,
+                   help="two bodies: series (default, Eq. 37) or parallel (heat generated at "
+                        "the interface; needs --lambda-elastomer)")
     s.add_argument("--wlf", nargs=3, type=float, metavar=("C1", "C2", "TREF"),
                    help="WLF viscosity law log10 a_T = -C1 (T - TREF)/(C2 + T - TREF), C2 and "
                         "TREF in K (instead of the activation law)")

@@ -936,3 +936,223 @@ def peclet_conductance_factor(peclet, profile=None):
         out = _shape_factor(profile, np.atleast_1d(pe)).reshape(pe.shape)
     out = np.asarray(out, dtype=float)
     return float(out) if out.ndim == 0 else out
+
+
+# --------------------------------------------------------------------------------------------
+# the Péclet-aware chain, fast: a table of the moving disk's mean response
+# --------------------------------------------------------------------------------------------
+# The disk mean of any axisymmetric flux is a linear functional of the contact's heat line
+# density q1: with M(β, Pe) of :func:`step_mean_temperature` (the mean of one flat punch of
+# half-width β a), summation by parts gives
+#     T̄(Pe) ∝ ∫ q1(x) dF(x),   F(x) = sign(x - c) M(|x - c|/a, Pe),
+# i.e. Σ_cells q1_j [F(x_hi,j) - F(x_lo,j)] for a piecewise-constant q1 — the kernel depends on
+# |x - c| only, so the symmetrisation of q1 needs no explicit step. The factor of a contact is
+# g = T̄(0)/T̄(Pe), the same number as ``peclet_conductance_factor(Pe, profile)``. M is the
+# closed-form static part plus a dynamic part D(β, Pe) read from a table
+# (:data:`PECLET_TABLE_FILE`, made by :func:`build_peclet_mean_table`): linear in β on a fine
+# grid, linear in ln Pe between nodes, D ∝ Pe below the first node.
+
+#: the table of D(β, Pe), shipped with the package (regenerate with build_peclet_mean_table)
+PECLET_TABLE_FILE = "data/peclet_mean_table.npz"
+#: Pe range of the Péclet-aware chain's factor
+PECLET_CHAIN_MAX = 1000.0
+#: below this fraction of the response of |q1|, a contact's signed heat is taken to cancel
+SIGNED_HEAT_MIN = 0.1
+
+
+def build_peclet_mean_table(path=None, *, n_beta=2049, nodes_per_decade=16, pe_min=1e-2,
+                            pe_max=PECLET_CHAIN_MAX):
+    """Compute the table ``D(β, Pe) = M(β, Pe) - M(β, 0)`` of :func:`step_mean_temperature`.
+
+    ``n_beta`` points uniform in β ∈ [0, 1], ``nodes_per_decade`` nodes per decade of Pe in
+    ``[pe_min, pe_max]``. Writes ``beta, peclet, dynamic`` and a provenance record to
+    ``path`` (default: the package's :data:`PECLET_TABLE_FILE`); a few minutes on 2 cores.
+    Returns the path.
+    """
+    import os
+    import time
+
+    from .io import dumps
+    from .provenance import provenance
+    t0 = time.perf_counter()
+    beta = np.linspace(0.0, 1.0, n_beta)
+    decades = math.log10(pe_max / pe_min)
+    pe = pe_min * 10.0 ** (np.arange(int(round(decades * nodes_per_decade)) + 1) / nodes_per_decade)
+    static = step_mean_temperature(beta, 0.0)
+    dyn = np.empty((pe.size, n_beta))
+    for j, p in enumerate(pe):
+        dyn[j] = step_mean_temperature(beta, float(p)) - static
+        _moving_kernel.cache_clear()
+    if path is None:
+        path = os.path.join(os.path.dirname(os.path.abspath(__file__)), PECLET_TABLE_FILE)
+    prov = provenance({"n_beta": n_beta, "nodes_per_decade": nodes_per_decade, "pe_min": pe_min,
+                       "pe_max": pe_max, "source": "mdrflash.conduction.step_mean_temperature"},
+                      {"seconds": time.perf_counter() - t0})
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    np.savez_compressed(path, beta=beta, peclet=pe, dynamic=dyn, provenance=np.array(dumps(prov)))
+    return path
+
+
+@functools.lru_cache(maxsize=1)
+def _peclet_table():
+    import os
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), PECLET_TABLE_FILE)
+    with np.load(path, allow_pickle=False) as d:
+        return d["beta"], np.log(d["peclet"]), d["dynamic"]
+
+
+def disk_mean_response(beta, peclet):
+    """``M(β, Pe)`` of :func:`step_mean_temperature` from the shipped table (vectorised;
+    ``beta`` in [0, 1] and ``peclet`` in [0, :data:`PECLET_CHAIN_MAX`] broadcast together)."""
+    b = np.clip(np.asarray(beta, dtype=float), 0.0, 1.0)
+    pe = np.asarray(peclet, dtype=float)
+    if np.any(pe > PECLET_CHAIN_MAX * (1 + 1e-12)) or np.any(pe < 0) or not np.all(np.isfinite(pe)):
+        raise ParameterError(f"Péclet number of a contact must be in [0, {PECLET_CHAIN_MAX:g}], "
+                             f"got up to {np.max(pe):.4g} (check the diffusivity and velocity)")
+    b, pe = np.broadcast_arrays(b, pe)
+    grid, lnpe, dyn = _peclet_table()
+    nb = grid.size - 1
+    u = b * nb
+    ib = np.minimum(u.astype(np.int64), nb - 1)
+    fb = u - ib
+    lp = np.log(np.maximum(pe, math.exp(lnpe[0])))
+    v = (lp - lnpe[0]) / (lnpe[1] - lnpe[0])
+    jp = np.clip(v.astype(np.int64), 0, lnpe.size - 2)
+    fp = np.clip(v - jp, 0.0, 1.0)
+    d00, d01 = dyn[jp, ib], dyn[jp, ib + 1]
+    d10, d11 = dyn[jp + 1, ib], dyn[jp + 1, ib + 1]
+    d = (1 - fp) * ((1 - fb) * d00 + fb * d01) + fp * ((1 - fb) * d10 + fb * d11)
+    below = pe < math.exp(lnpe[0])
+    d = np.where(below, ((1 - fb) * dyn[0, ib] + fb * dyn[0, ib + 1]) * pe / math.exp(lnpe[0]), d)
+    static = np.arcsin(b) + b * np.sqrt(np.maximum(1.0 - b * b, 0.0))
+    return static + d
+
+
+def contact_runs(contact, dx, part=None):
+    """The contacts of a chain state as runs of cells, vectorised (the contacts of
+    :func:`chain_contacts`, without their heat).
+
+    Parameters
+    ----------
+    contact : ndarray of bool, (n,)
+        Contact at each site's vertex.
+    dx : float
+        Site spacing [m].
+    part : ndarray, (n, 2), optional
+        Continuum scheme: the contact part ``(s1, s2)`` [m] of each segment (NaN: none).
+
+    Returns
+    -------
+    cells, lo, hi, run, centre, half_width
+        Sites with a contact cell, their cell ``[lo, hi]`` [m] (unwrapped so that a run is
+        contiguous), the run index of each, and per run the centre [m] and half-width [m]
+        (half-width ``inf`` for a contact around the whole ring).
+    """
+    contact = np.asarray(contact, dtype=bool)
+    n = contact.size
+    i = np.arange(n)
+    if part is None:
+        has = contact
+        lo = i * dx - 0.5 * dx
+        hi = i * dx + 0.5 * dx
+        link = contact & np.roll(contact, -1)  # site i and site i+1 touch
+    else:
+        part = np.asarray(part, dtype=float)
+        has = np.isfinite(part[:, 0]) & (part[:, 1] > part[:, 0])
+        lo = (i + 1) * dx - np.where(has, part[:, 1], 0.0)
+        hi = (i + 1) * dx - np.where(has, part[:, 0], 0.0)
+        # segment i+1 ends at vertex i+1 = x (i+1) dx, where segment i starts
+        link = has & np.roll(has, -1) & np.roll(contact, -1)
+    if not has.any():
+        empty = np.empty(0)
+        return np.empty(0, dtype=np.int64), empty, empty, np.empty(0, dtype=np.int64), empty, empty
+    if link.all():
+        cells = i
+        c = np.array([0.5 * n * dx])
+        return cells, lo, hi, np.zeros(n, dtype=np.int64), c, np.array([np.inf])
+    start = (int(np.argmin(link)) + 1) % n  # a break: start the ring there
+    order = (start + i) % n
+    h = has[order]
+    lk = link[order]
+    shift = np.where(order < start, n * dx, 0.0)
+    cells = order[h]
+    lo_u = (lo[order] + shift)[h]
+    hi_u = (hi[order] + shift)[h]
+    first = np.concatenate([[True], ~lk[:-1]])[h]  # a cell not linked to the one before
+    run = np.cumsum(first) - 1
+    starts = np.nonzero(first)[0]
+    xmin = np.minimum.reduceat(lo_u, starts)
+    xmax = np.maximum.reduceat(hi_u, starts)
+    return cells, lo_u, hi_u, run, 0.5 * (xmin + xmax), 0.5 * (xmax - xmin)
+
+
+def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, compiled=True):
+    """Péclet factor ``g`` of every site of a chain state (1 outside contacts).
+
+    Each contact (:func:`contact_runs`) gets ``g = T̄(0)/T̄(Pe)`` of its own heat line
+    density ``q1 = p_i/dx`` at ``Pe = v0 a/(2κ)`` — the shape-aware factor of
+    :func:`peclet_conductance_factor`, evaluated through :func:`disk_mean_response`. Sites of
+    a contact conduct ``g`` times their elastomer conductance at rest. Where the paper power
+    makes a contact's heat change sign so that its signed mean response nearly cancels
+    (net below :data:`SIGNED_HEAT_MIN` of the response of ``|q1|``), the distribution of
+    ``|q1|`` gives the factor; a contact around the whole ring (full contact: no disk) keeps
+    ``g = 1``.
+
+    Parameters
+    ----------
+    contact : ndarray of bool
+        Contact at each vertex.
+    p : ndarray
+        Site powers [W].
+    dx, velocity, diffusivity : float
+        Spacing [m], sliding velocity v0 [m/s], elastomer diffusivity κ [m²/s].
+    part : ndarray, optional
+        Continuum scheme: contact parts ``(n, 2)`` [m].
+    compiled : bool
+        Use the compiled kernel :func:`mdrflash.kernels_peclet.site_factors` (default); False
+        runs this function's NumPy form (its twin, for the tests).
+    """
+    n = np.asarray(p).size
+    if compiled:
+        from .kernels_peclet import site_factors
+        _, lnpe, dyn = _peclet_table()
+        g = np.empty(n)
+        top = site_factors(np.ascontiguousarray(contact, dtype=np.bool_),
+                           np.ascontiguousarray(p, dtype=float),
+                           np.empty((0, 2)) if part is None else np.ascontiguousarray(part, float),
+                           float(dx), float(velocity), float(diffusivity), float(lnpe[0]),
+                           float(lnpe[1] - lnpe[0]), dyn, SIGNED_HEAT_MIN, PECLET_CHAIN_MAX, g)
+        if top > PECLET_CHAIN_MAX:
+            raise ParameterError(f"Péclet number of a contact must be in [0, {PECLET_CHAIN_MAX:g}],"
+                                 f" got {top:.4g} (check the diffusivity and velocity)")
+        return g
+    g = np.ones(n)
+    cells, lo, hi, run, c, a = contact_runs(contact, dx, part)
+    if cells.size == 0:
+        return g
+    finite = np.isfinite(a)
+    pe_run = np.where(finite, velocity * np.where(finite, a, 0.0) / (2.0 * diffusivity), 0.0)
+    ar = np.where(finite, a, 1.0)[run]
+    b1 = (lo - c[run]) / ar
+    b2 = (hi - c[run]) / ar
+    q1 = np.asarray(p, dtype=float)[cells] / dx
+    pe = pe_run[run]
+
+    def F(beta, pes):
+        return np.sign(beta) * disk_mean_response(np.abs(beta), pes)
+
+    zero = np.zeros_like(pe)
+    d0 = F(b2, zero) - F(b1, zero)
+    d1 = F(b2, pe) - F(b1, pe)
+    t0 = np.bincount(run, q1 * d0, minlength=c.size)
+    t1 = np.bincount(run, q1 * d1, minlength=c.size)
+    a0 = np.bincount(run, np.abs(q1) * d0, minlength=c.size)
+    a1 = np.bincount(run, np.abs(q1) * d1, minlength=c.size)
+    # signed heat where it does not nearly cancel, else the distribution of |q1|
+    signed = (t0 * t1 > 0.0) & (np.abs(t0) >= SIGNED_HEAT_MIN * a0)
+    num = np.where(signed, t0, a0)
+    den = np.where(signed, t1, a1)
+    ok = finite & (num * den > 0.0)
+    g_run = np.where(ok, num / np.where(ok, den, 1.0), 1.0)
+    g[cells] = g_run[run]
+    return g

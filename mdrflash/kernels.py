@@ -274,19 +274,21 @@ def _phi_near1(theta, vl):
 
 
 @njit(cache=True, nogil=True)
-def state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temps, inv_2lam_dx,
+def state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temps, inv_C,
                   T0, p, tau, T):
     """Site arrays and scalar observables of a steady state, in one pass.
 
     Fills ``tau`` (``τ0 φ(θ)``, or ``τ0`` where ``theta`` is empty), ``p``
     (:func:`_site_power`) and, if ``temps``, ``T = T0 + p/(2 λ* dx)`` (Eq. 42;
-    ``inv_2lam_dx = 1/(2 λ* dx)``, 0 for λ* = inf) — or ``T = θ T0`` for a thermal state,
+    ``inv_C`` = 1/C with C the site conductance [W/K], ``2 λ* dx`` in the Winkler chain
+    (0 for λ* = inf): one value, or one per site) — or ``T = θ T0`` for a thermal state,
     whose ``residual = max |θ T0 - T0 - p/(2 λ* dx)|/T0`` is then recomputed here from the
     final arrays. Returns ``(n_contact, rms_slope, contact_slope, dT_mean, dT_flash,
     residual)`` (NaN where undefined).
     """
     n = z.shape[0]
     thermal = theta.shape[0] == n
+    per_site = inv_C.shape[0] == n
     inv_dt = 1.0 / dt  # products instead of divisions in the loop
     nc = 0
     g2 = 0.0
@@ -306,7 +308,7 @@ def state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temp
         p[i] = pi
         g2 += dz * dz
         if temps:
-            Ti = T0 + pi * inv_2lam_dx
+            Ti = T0 + pi * (inv_C[i] if per_site else inv_C[0])
             if thermal:
                 res = max(res, abs(theta[i] * T0 - Ti))
                 Ti = theta[i] * T0
@@ -322,14 +324,15 @@ def state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temp
 
 @njit(cache=True, nogil=True)
 def state_summary_batch(Z, dx, W, Fo, C, Theta, tau0, vl, k, dt, dissipated, temps,
-                        inv_2lam_dx, T0, Pw, Tau, Tt, out):
+                        inv_C, T0, Pw, Tau, Tt, out):
     """:func:`state_summary` for every row (one compiled call); ``Theta``/``Tt`` may have
-    zero columns (isothermal / no temperatures). ``out[r] = (n_contact, rms_slope,
+    zero columns (isothermal / no temperatures); ``inv_C[r]`` is row r's ``inv_C`` (one
+    value or one per site). ``out[r] = (n_contact, rms_slope,
     contact_slope, dT_mean, dT_flash, residual, released)``, ``released`` = the free sites'
     total power [W] (E_free of the paper scheme)."""
     for r in range(Z.shape[0]):
         nc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, W[r], Fo[r], C[r], Theta[r], tau0,
-                                                   vl, k, dt, dissipated, temps, inv_2lam_dx,
+                                                   vl, k, dt, dissipated, temps, inv_C[r],
                                                    T0, Pw[r], Tau[r], Tt[r])
         rel = 0.0
         for i in range(Z.shape[1]):
@@ -378,7 +381,7 @@ def prepare_rows(Z, dx, slopes, ms, h):
 
 @njit(cache=True, nogil=True)
 def solve_force_batch_summary(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W, Fo, C, out,
-                              dx, tau0, vl, dt, dissipated, temps, inv_2lam_dx, T0, Pw, Tau, Tt,
+                              dx, tau0, vl, dt, dissipated, temps, inv_C, T0, Pw, Tau, Tt,
                               summ):
     """:func:`solve_force_batch` with the isothermal :func:`state_summary_batch` of each row
     right after its solve (its arrays are still in cache): one compiled call per batch."""
@@ -394,7 +397,7 @@ def solve_force_batch_summary(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W
         out[r, 4] = passes
         out[r, 5] = st
         nc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, W[r], Fo[r], C[r], th0, tau0, vl,
-                                                   k, dt, dissipated, temps, inv_2lam_dx, T0,
+                                                   k, dt, dissipated, temps, inv_C, T0,
                                                    Pw[r], Tau[r], Tt[r])
         rel = 0.0
         for i in range(Z.shape[1]):

@@ -858,12 +858,13 @@ def solve_force_batch_summary(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo
 @njit(cache=True, nogil=True)
 def state_summary_batch(Z, dx, C, Lo, Po, Theta, tau0, vl, pscale, inv_C, T0, temps, Tau, Pw,
                         Tt, out):
-    """:func:`state_summary` for every row; ``Theta``/``Tt`` may have zero columns.
+    """:func:`state_summary` for every row; ``Theta``/``Tt`` may have zero columns;
+    ``inv_C[r]`` is row r's ``inv_C`` (one value or one per site).
     ``out[r] = (n_contact, contact_length, rms_slope, contact_slope, dT_mean, dT_flash,
     residual)``."""
     for r in range(Z.shape[0]):
         nc, lc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, C[r], Lo[r], Po[r], Theta[r],
-                                                       tau0, vl, pscale, inv_C, T0, temps,
+                                                       tau0, vl, pscale, inv_C[r], T0, temps,
                                                        Tau[r], Pw[r], Tt[r])
         out[r, 0] = nc
         out[r, 1] = lc

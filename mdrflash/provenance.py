@@ -26,8 +26,9 @@ STACK = ("numpy", "scipy", "numba", "scikit-fem", "xarray", "h5netcdf", "meshio"
 
 #: the files (relative to the package) whose code determines a solve's numbers: the
 #: numerics and the sweep's unit of work (profiles, materials and solves of one task)
-SOLVER_FILES = ("status.py", "kernels.py", "kernels_continuum.py", "solver.py", "surface.py",
-                "material.py", "sweep/task.py")
+SOLVER_FILES = ("status.py", "kernels.py", "kernels_continuum.py", "kernels_peclet.py",
+                "conduction.py", "solver.py", "surface.py", "material.py", "topography.py",
+                "sweep/task.py", "data/peclet_mean_table.npz")
 
 
 @functools.lru_cache(maxsize=1)

@@ -30,6 +30,11 @@ MAX_PASSES = 200
 POWER_MODELS = ("paper", "dissipated")
 ELASTIC_TERMS = ("trapezoid", "paper")
 SCHEMES = ("paper", "continuum")
+CONDUCTANCES = ("winkler", "peclet")
+#: fixed point of the Péclet-aware conductance: iterations and the change of the site
+#: factors g (relative to their largest) below which the state is consistent with them
+PECLET_MAXIT = 20
+PECLET_TOL = 1e-9
 
 
 @dataclass
@@ -102,6 +107,11 @@ class SlideResult:
         **inputs)`` (the target force of this row, in newtons).
     provenance : dict or None
         Provenance of a state read back with :func:`mdrflash.load_state`.
+    conductance : str
+        ``"winkler"`` or ``"peclet"`` (:func:`slide`).
+    peclet_factor : ndarray or None
+        With ``conductance="peclet"``: the factor ``g`` of every site's elastomer
+        conductance (1 outside contacts), consistent with the returned state.
     """
 
     mu: float
@@ -143,6 +153,8 @@ class SlideResult:
     material: Material | None = field(default=None, repr=False)
     inputs: dict = field(default_factory=dict, repr=False)
     provenance: dict | None = field(default=None, repr=False)
+    conductance: str = "winkler"
+    peclet_factor: np.ndarray | None = field(default=None, repr=False)
 
     def save(self, path):
         """Write this state to ``path`` (``.npz``): :func:`mdrflash.save_state`."""
@@ -202,7 +214,7 @@ def _one_of(names, values):
 
 def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None, Fbar=None,
           indentation=None, isothermal=True, power="paper", elastic_term="trapezoid",
-          scheme="paper", rtol=FORCE_RTOL, strict=True):
+          scheme="paper", conductance="winkler", rtol=FORCE_RTOL, strict=True):
     """Steady sliding of the Kelvin chain over ``profile`` (PHYSICS.md §2-3).
 
     Parameters
@@ -235,6 +247,12 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
         Discretisation: ``"paper"`` (default, the reproduction: contact decided at the
         sites, §2) or ``"continuum"`` (the same physics solved exactly between the sites on
         the piecewise-linear profile, §8: no force jumps, exact energy balance).
+    conductance : {"winkler", "peclet"}
+        Heat removal of a site: ``"winkler"`` (default, Eq. 38: ``2 λ* dx`` everywhere) or
+        ``"peclet"``: the sites of each contact conduct ``2 dx λ_eff(g)``, ``g = T̄(0)/T̄(Pe)``
+        of the contact's own heat at ``Pe = v0 a/(2κ)`` (half-width ``a``, the material's
+        ``diffusivity`` κ; docs: model/heat-3d), combined with the counter body by the
+        material's ``partition``; solved self-consistently with the contact extents.
     rtol : float
         Relative tolerance of the normal force, in (0, 1e-3].
     strict : bool
@@ -259,6 +277,15 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
     if scheme == "continuum" and elastic_term != "trapezoid":
         raise ParameterError("elastic_term='paper' is an option of scheme='paper' only (the "
                              "continuum scheme integrates the force over each segment)")
+    if conductance not in CONDUCTANCES:
+        raise ParameterError(f"conductance must be one of {CONDUCTANCES}, got {conductance!r}")
+    if conductance == "peclet":
+        if material.diffusivity is None:
+            raise ParameterError("conductance='peclet' needs the elastomer's diffusivity "
+                                 "(Material(diffusivity=...) [m^2/s], > 0)")
+        if material.lambda_star is None or not math.isfinite(material.lambda_star):
+            raise ParameterError("conductance='peclet' needs a finite conductivity "
+                                 "(lambda_star or lambda_elastomer, in (0, inf))")
     rtol = check_finite_positive("rtol", rtol)
     if rtol > 1e-3:
         raise ParameterError(f"rtol must be in (0, 1e-3], got {rtol}")
@@ -299,7 +326,7 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
                              "Material, in (0, inf]")
     ctx = _Context(dx=dx, v0=v0, vbar=vb, k=k, tau0=tau0, material=material, power=power,
                    trap=1.0 if elastic_term == "trapezoid" else 0.0, rtol=rtol, strict=strict,
-                   thermal=thermal_solve, scheme=scheme)
+                   thermal=thermal_solve, scheme=scheme, conductance=conductance)
     solve = _solve_rows if scheme == "paper" else _solve_rows_continuum
     results = solve(rows, slopes, ms, h, FN, None if FN is not None else z0_given, ctx)
     return results if z.ndim == 2 else results[0]
@@ -319,10 +346,32 @@ class _Context:
     strict: bool
     thermal: bool
     scheme: str = "paper"
+    conductance: str = "winkler"
 
     @property
     def dt(self):
         return self.dx / self.v0
+
+    @property
+    def peclet(self):
+        return self.conductance == "peclet"
+
+    def site_conductance(self, g):
+        """Site conductances ``C_i = 2 dx λ_eff(g_i)`` [W/K] for Péclet factors ``g``."""
+        return 2.0 * self.dx * self.material.contact_conductivity(g)
+
+    @property
+    def coupling(self):
+        """``K = k/(dt C T0)`` of the Winkler conductance ``C = 2 λ* dx``, computed as the
+        kernels' callers do (so that sites with ``g = 1`` keep it bit for bit)."""
+        mat = self.material
+        return 1.0 / (2.0 * mat.lambda_star * self.dx * mat.T0) * self.k / self.dt
+
+    def site_coupling(self, g):
+        """Per-site ``K_i = K λ*/λ_eff(g_i)`` (exactly ``K`` where ``g_i = 1``)."""
+        K = self.coupling
+        return np.where(g == 1.0, K, K * self.material.lambda_star
+                        / self.material.contact_conductivity(g))
 
 
 def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
@@ -343,15 +392,16 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
     vl = mat.viscosity_law_tuple()
-    inv_2lam_dx = 1.0 / (2.0 * lam * ctx.dx) if temps else 0.0
+    Inv = np.full((nr, n if ctx.peclet else 1), 1.0 / (2.0 * lam * ctx.dx) if temps else 0.0)
+    G = np.ones((nr, n)) if ctx.peclet else None
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
-    if FN is not None and not ctx.thermal:
+    if FN is not None and not ctx.thermal and not ctx.peclet:
         # the common case: solve, state and summary of every row in one compiled call
         kernels.solve_force_batch_summary(rows, slopes, ms, e, tdt, ctx.k, ctx.trap, FN,
                                           ctx.rtol, MAX_PASSES, W, Fo, C, out, ctx.dx,
                                           ctx.tau0, vl, ctx.dt, ctx.power == "dissipated",
-                                          temps, inv_2lam_dx, mat.T0, Pw, Tau, Tt, summ)
+                                          temps, Inv[0], mat.T0, Pw, Tau, Tt, summ)
     else:
         if FN is not None:
             kernels.solve_force_batch(rows, slopes, ms, e, tdt, ctx.k, ctx.trap, FN, ctx.rtol,
@@ -365,12 +415,26 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
                 out[r] = (z0_given, F, Fx, ncl, 1, kernels.ST_OK)
         if ctx.thermal:
             for r in range(nr):
-                out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r],
-                                              None if FN is None else FN[r], ctx, W[r], S[r],
-                                              Fo[r], C[r], Theta[r])
+                fr = None if FN is None else FN[r]
+                out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r],
+                                              S[r], Fo[r], C[r], Theta[r])
+                if ctx.peclet:
+                    def resolve(Kc, prev, r=r, fr=fr):
+                        return _thermal_row(rows[r], slopes[r], ms[r], prev, fr, ctx, W[r],
+                                            S[r], Fo[r], C[r], Theta[r], Kc=Kc)
+
+                    def heat(g, r=r):  # a self-consistent state: p = (θ - 1) C T0
+                        return (Theta[r] - 1.0) * ctx.site_conductance(g) * mat.T0
+
+                    out[r], bad[r], g = _peclet_loop(ctx, resolve, heat, C[r], lambda: None,
+                                                     out[r], bad[r])
+                    G[r] = g
+                    Inv[r] = 1.0 / ctx.site_conductance(g)
         kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0, vl, ctx.k,
-                                    ctx.dt, ctx.power == "dissipated", temps, inv_2lam_dx,
-                                    mat.T0, Pw, Tau, Tt, summ)
+                                    ctx.dt, ctx.power == "dissipated", temps, Inv, mat.T0, Pw,
+                                    Tau, Tt, summ)
+        if ctx.peclet and not ctx.thermal:
+            _peclet_isothermal(ctx, Pw, C, None, Tt, summ, Inv, (3, 4), G)
     results = []
     for r in range(nr):
         z0, F, Fx, ncl, passes, st = out[r]
@@ -379,34 +443,82 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
                                int(bad[r]), None if FN is None else FN[r], ctx, W[r], Fo[r],
                                C[r], Pw[r], Tau[r], Tt[r] if temps else None,
                                Theta[r] if ctx.thermal else None, int(nc), nc * ctx.dx, rms,
-                               cs, dT_mean, dT_flash, residual, released, None, None))
+                               cs, dT_mean, dT_flash, residual, released, None, None,
+                               None if G is None else G[r]))
     return results
 
 
-def _thermal_row(z, slope, m, out_iso, FN, ctx, w, s, f, c, theta):
-    """Self-consistent thermal state of one row from its isothermal state (``w, f, c`` on
-    entry); fills ``theta``. Returns ``((z0, F, Fx, n_clipped, passes, status), bad_site)``
-    with the passes of the isothermal solve included."""
+def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
+    """Self-consistent thermal state of one row; fills ``theta``. Without ``Kc`` from the
+    row's isothermal state (``w, f, c`` on entry, warm start from its temperatures), with
+    ``Kc`` (per-site couplings) from the previous thermal state (``theta`` the warm start,
+    its indentation the start). Returns ``((z0, F, Fx, n_clipped, passes, status),
+    bad_site)``, the passes of ``out_prev`` included."""
     mat = ctx.material
     cth = 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0)
-    cth_k_dt = cth * ctx.k / ctx.dt
+    cth_k_dt = ctx.coupling
     x0 = 1.0 / ctx.vbar
     paper = ctx.power == "paper"
     vl = mat.viscosity_law_tuple()
-    Kc = np.empty(0)
-    z0_iso, passes_iso = out_iso[0], out_iso[4]
-    # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
-    kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated", cth,
-                       _warm_start_max(mat), theta)
+    z0_prev, passes_prev = out_prev[0], out_prev[4]
+    if Kc is None:
+        Kc = np.empty(0)
+        # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
+        kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated", cth,
+                           _warm_start_max(mat), theta)
     if FN is None:
         F, _, Fx, ncl, st, bad, _, _ = kernels.thermal_pass(
-            z, slope, z0_iso, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, theta,
+            z, slope, z0_prev, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, theta,
             w, s, f, c)
-        return (z0_iso, F, Fx, ncl, passes_iso + 1, st), bad
+        return (z0_prev, F, Fx, ncl, passes_prev + 1, st), bad
     z0, F, Fx, ncl, passes, st, bad = kernels.solve_force_thermal(
-        z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_iso,
+        z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_prev,
         ctx.rtol, MAX_PASSES, theta, w, s, f, c)
-    return (z0, F, Fx, ncl, passes_iso + passes, st), bad
+    return (z0, F, Fx, ncl, passes_prev + passes, st), bad
+
+
+def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad):
+    """Fixed point of the Péclet-aware conductance for one coupled row.
+
+    ``heat(g)`` gives the site powers [W] of the current state (solved with factors ``g``),
+    ``contact``/``part()`` its contacts, ``resolve(Kc, out_row)`` re-solves the row with the
+    per-site couplings ``Kc`` from the current state. Iterates until the factors of the
+    state it produced equal (to :data:`PECLET_TOL`) those it was solved with. Returns
+    ``(out_row, bad, g)``; a row whose factors do not settle in :data:`PECLET_MAXIT`
+    iterations gets status ``ITERATION_LIMIT``.
+    """
+    from . import conduction
+    mat = ctx.material
+    n = contact.shape[0]
+    g = np.ones(n)
+    for _ in range(PECLET_MAXIT):
+        if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
+            return out_row, bad, g
+        g_new = conduction.site_peclet_factors(contact, heat(g), ctx.dx, ctx.v0,
+                                               mat.diffusivity, part())
+        if np.max(np.abs(g_new - g)) <= PECLET_TOL * np.max(g_new):
+            return out_row, bad, g
+        g = g_new
+        out_row, bad = resolve(ctx.site_coupling(g), out_row)
+    out_row = np.array(out_row, dtype=float)
+    out_row[5] = kernels.ST_MAXIT
+    return out_row, bad, g
+
+
+def _peclet_isothermal(ctx, Pw, C, parts, Tt, summ, Inv, cols, G):
+    """Temperatures of isothermal rows with the Péclet-aware conductance (no feedback on
+    the mechanics): per row the contacts' factors from its powers, then ``T = T0 + p/C_i``;
+    ``cols`` = the summary's (dT_mean, dT_flash) columns."""
+    from . import conduction
+    mat = ctx.material
+    for r in range(Pw.shape[0]):
+        g = conduction.site_peclet_factors(C[r], Pw[r], ctx.dx, ctx.v0, mat.diffusivity,
+                                           None if parts is None else parts[r])
+        G[r] = g
+        Inv[r] = 1.0 / ctx.site_conductance(g)
+        Tt[r] = mat.T0 + Pw[r] * Inv[r]
+        summ[r, cols[0]] = float(np.mean(Tt[r] - mat.T0))
+        summ[r, cols[1]] = float(np.max(Tt[r] - mat.T0))
 
 
 def _warm_start_max(mat):
@@ -447,7 +559,8 @@ def site_power(w, f, contact, tau, k, dt, model):
 def _inputs(ctx, FN, z0):
     """Keyword arguments of :func:`slide` that re-create a row's solve."""
     d = dict(velocity=ctx.v0, isothermal=not ctx.thermal, power=ctx.power, scheme=ctx.scheme,
-             elastic_term="trapezoid" if ctx.trap == 1.0 else "paper", rtol=ctx.rtol)
+             elastic_term="trapezoid" if ctx.trap == 1.0 else "paper", rtol=ctx.rtol,
+             conductance=ctx.conductance)
     if FN is None:
         d["indentation"] = float(z0)
     else:
@@ -456,7 +569,8 @@ def _inputs(ctx, FN, z0):
 
 
 def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T, theta,
-            nc, contact_length, rms, cs, dT_mean, dT_flash, residual, released, part, measure):
+            nc, contact_length, rms, cs, dT_mean, dT_flash, residual, released, part, measure,
+            factor=None):
     """Assemble a :class:`SlideResult` (status, residuals, failure handling)."""
     n = z.shape[0]
     inputs = _inputs(ctx, FN, z0)
@@ -493,7 +607,8 @@ def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, ta
         T=T, tau=tau, dT_mean=dT_mean, dT_flash=dT_flash, residual=residual,
         energy_residual=float(e_res), status_site=site, released_power=float(released),
         scheme=ctx.scheme, contact_part=part, contact_measure=measure, profile=z,
-        material=ctx.material, inputs=inputs)
+        material=ctx.material, inputs=inputs, conductance=ctx.conductance,
+        peclet_factor=factor)
 
 
 # --------------------------------------------------------------------------------------
@@ -515,7 +630,9 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
     mat = ctx.material
     pscale = ctx.k / ctx.dt
     temps = mat.lambda_star is not None
-    inv_C = np.array([1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0])
+    Inv = np.full((nr, n if ctx.peclet else 1),
+                  1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0)
+    G = np.ones((nr, n)) if ctx.peclet else None
     vl = mat.viscosity_law_tuple()
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
@@ -523,11 +640,11 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
     Pw = np.empty((nr, n))
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
-    if FN is not None and not ctx.thermal:
+    if FN is not None and not ctx.thermal and not ctx.peclet:
         # the common case: solve, state and summary of every row in one compiled call
         KC.solve_force_batch_summary(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol,
                                      MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
-                                     vl, pscale, inv_C, mat.T0, temps, Tau, Pw, Tt, summ)
+                                     vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
     else:
         if FN is not None:
             KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES,
@@ -539,11 +656,25 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                 out[r] = (z0_given, F, Fx, Et, 1, st)
         if ctx.thermal:
             for r in range(nr):
+                fr = None if FN is None else FN[r]
                 out[r], bad[r] = _thermal_row_continuum(
-                    rows[r], slopes[r], ms[r], out[r], None if FN is None else FN[r], ctx,
-                    W[r], Fo[r], C[r], Lo[r], Po[r], So[r], inv_C, Theta[r])
-        KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, inv_C,
+                    rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r], Fo[r], C[r], Lo[r],
+                    Po[r], So[r], Inv[r, :1], Theta[r])
+                if ctx.peclet:
+                    def resolve(Kc, prev, r=r, fr=fr):
+                        return _thermal_row_continuum(
+                            rows[r], slopes[r], ms[r], prev, fr, ctx, W[r], Fo[r], C[r], Lo[r],
+                            Po[r], So[r], Inv[r, :1], Theta[r], Kc=Kc)
+
+                    out[r], bad[r], g = _peclet_loop(
+                        ctx, resolve, lambda g, r=r: pscale * Po[r], C[r],
+                        lambda r=r: So[r] * ctx.dx, out[r], bad[r])
+                    G[r] = g
+                    Inv[r] = 1.0 / ctx.site_conductance(g)
+        KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,
                                mat.T0, temps, Tau, Pw, Tt, summ)
+        if ctx.peclet and not ctx.thermal:
+            _peclet_isothermal(ctx, Pw, C, So * ctx.dx, Tt, summ, Inv, (4, 5), G)
     So *= ctx.dx
     Lo *= ctx.dx
     results = []
@@ -554,30 +685,33 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                                None if FN is None else FN[r], ctx, W[r], Fo[r], C[r], Pw[r],
                                Tau[r], Tt[r] if temps else None,
                                Theta[r] if ctx.thermal else None, int(nc), lc, rms, cs,
-                               dT_mean, dT_flash, residual, pscale * Et, So[r], Lo[r]))
+                               dT_mean, dT_flash, residual, pscale * Et, So[r], Lo[r],
+                               None if G is None else G[r]))
     return results
 
 
-def _thermal_row_continuum(z, slope, m, out_iso, FN, ctx, w, f, c, L, P, S, inv_C,
-                           theta):
-    """Thermal state of one continuum row from its isothermal state (``P`` holds its scaled
-    powers on entry); fills ``theta``. Returns ``((z0, F, Fx, E_free, passes, status),
-    bad_site)``."""
+def _thermal_row_continuum(z, slope, m, out_prev, FN, ctx, w, f, c, L, P, S, inv_C, theta,
+                           Kc=None):
+    """Thermal state of one continuum row; fills ``theta``. Without ``Kc`` from its
+    isothermal state (``P`` holds its scaled powers, the warm start), with ``Kc`` (per-site
+    couplings) from the previous thermal state. Returns ``((z0, F, Fx, E_free, passes,
+    status), bad_site)``, the passes of ``out_prev`` included."""
     KC = kernels_continuum
     mat = ctx.material
     n = z.shape[0]
-    K0 = ctx.k / ctx.dt * inv_C[0] / mat.T0  # K = k/(dt C T0)
+    K0 = ctx.coupling  # K = k/(dt C T0)
     vl = mat.viscosity_law_tuple()
     paper = ctx.power == "paper"
-    z0_iso, passes_iso = out_iso[0], out_iso[4]
-    np.clip(1.0 + K0 * P, 2.0 * vl[3], _warm_start_max(mat), out=theta)
+    z0_prev, passes_prev = out_prev[0], out_prev[4]
+    if Kc is None:
+        np.clip(1.0 + K0 * P, 2.0 * vl[3], _warm_start_max(mat), out=theta)
+        Kc = np.empty(0)
     s = np.empty(n)
-    Kc = np.empty(0)
     if FN is None:
-        F, _, Fx, Et, st, bad = KC.thermal_pass(z, slope, z0_iso, m, ctx.k, ctx.vbar, vl, K0,
+        F, _, Fx, Et, st, bad = KC.thermal_pass(z, slope, z0_prev, m, ctx.k, ctx.vbar, vl, K0,
                                                 Kc, paper, theta, w, s, f, c, L, P, S)
-        return (z0_iso, F, Fx, Et, passes_iso + 1, st), bad
+        return (z0_prev, F, Fx, Et, passes_prev + 1, st), bad
     z0, F, Fx, Et, passes, st, bad = KC.solve_force_thermal(
-        z, slope, m, ctx.k, ctx.vbar, vl, K0, Kc, paper, FN, z0_iso, ctx.rtol, MAX_PASSES,
+        z, slope, m, ctx.k, ctx.vbar, vl, K0, Kc, paper, FN, z0_prev, ctx.rtol, MAX_PASSES,
         theta, w, s, f, c, L, P, S)
-    return (z0, F, Fx, Et, passes_iso + passes, st), bad
+    return (z0, F, Fx, Et, passes_prev + passes, st), bad

@@ -23,7 +23,8 @@ from .errors import ParameterError
 
 FORMAT = "mdrflash-state"
 FORMAT_VERSION = 1
-_ARRAYS = ("profile", "w", "f", "contact", "p", "tau", "T", "contact_part", "contact_measure")
+_ARRAYS = ("profile", "w", "f", "contact", "p", "tau", "T", "contact_part", "contact_measure",
+           "peclet_factor")
 _SKIP = set(_ARRAYS) | {"material", "inputs", "provenance"}
 
 

@@ -391,7 +391,7 @@ def test_site_power_kernel_matches_numpy_formula(power):
     p, tt, T = np.empty(n), np.empty(n), np.empty(n)
     nc, rms, cs, dTm, dTf, res = kernels.state_summary(
         z, DX, w, f, contact, theta, tau0, VL(U), k, dt, power == "dissipated", True,
-        1 / (2 * lam * DX), T0_, p, tt, T)
+        np.array([1 / (2 * lam * DX)]), T0_, p, tt, T)
     tau_ref = tau0 * theta * np.exp(U * (1 / theta - 1))
     p_ref = m.solver.site_power(w, f, contact, tau_ref, k, dt, power)
     g = (np.roll(z, -1) - z) / DX

@@ -9,8 +9,8 @@ TOML layout
 -----------
 Tables ``[surface]`` (``n, dx, rms_height, hurst, realisations, seed``), ``[material]``
 (``shear_modulus, viscosity, poisson, lambda_star | lambda_elastomer, lambda_rigid | Lambda,
-T0, activation, power, isothermal, viscosity_law, wlf_c1, wlf_c2, T_ref``), optional
-``[solver]`` (``scheme, elastic_term, rtol``) and
+T0, activation, power, isothermal, viscosity_law, wlf_c1, wlf_c2, T_ref, partition,
+diffusivity``), optional ``[solver]`` (``scheme, conductance, elastic_term, rtol``) and
 ``[axes]`` (any axis-capable key; ``hurst``, ``vbar``, ``Fbar`` may also stand in
 ``[surface]``). A value is a number, a list (an axis), or ``{logspace = [a, b, num]}``,
 ``{linspace = [a, b, num]}``, ``{values = [...]}``. Several sweeps: top-level tables are
@@ -46,8 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError, check_finite_positive
-from ..material import DEFAULT_ACTIVATION, DEFAULT_T0, VISCOSITY_LAWS
-from ..solver import ELASTIC_TERMS, POWER_MODELS, SCHEMES
+from ..material import DEFAULT_ACTIVATION, DEFAULT_T0, PARTITIONS, VISCOSITY_LAWS
+from ..solver import CONDUCTANCES, ELASTIC_TERMS, POWER_MODELS, SCHEMES
 
 SCHEMA_VERSION = 1
 HURST_RANGE = (-1.0, 3.0)
@@ -262,6 +262,12 @@ class SweepConfig:
     viscosity_law : {"activation", "wlf"}
         Temperature dependence of η (:class:`mdrflash.Material`); ``"wlf"`` needs ``wlf_c1``,
         ``wlf_c2`` [K] and ``T_ref`` [K].
+    partition : {"series", "parallel"}
+        How the two bodies share the heat (:class:`mdrflash.Material`).
+    diffusivity : float, optional
+        Elastomer diffusivity κ [m²/s] (needed by ``conductance = "peclet"``).
+    conductance : {"winkler", "peclet"}
+        Heat removal of the sites (:func:`mdrflash.slide`).
     scheme : str or tuple of str
         Discretisation, ``"paper"`` or ``"continuum"`` (:func:`mdrflash.slide`); a list makes
         it an axis.
@@ -303,6 +309,9 @@ class SweepConfig:
     wlf_c1: float | None = key("material", default=None)
     wlf_c2: float | None = key("material", default=None)
     T_ref: float | None = key("material", default=None)
+    partition: str = key("material", "str", default="series", choices=PARTITIONS)
+    diffusivity: float | None = key("material", default=None, check=_positive)
+    conductance: str = key("solver", "str", default="winkler", choices=CONDUCTANCES)
     scheme: str | tuple = key("solver", "str", axis="extra", default="paper", choices=SCHEMES,
                               units="", long_name="discretisation scheme (paper: sites decide "
                               "contact; continuum: exact between sites)")

@@ -50,7 +50,8 @@ _RAISED = {"status": int(Status.EXCEPTION), "converged": False}
 def material_for(params):
     """The :class:`~mdrflash.Material` of one point's parameters (Λ turned into λ*)."""
     kw = dict(poisson=params["poisson"], T0=params["T0"], activation=params["activation"],
-              viscosity_law=params.get("viscosity_law", "activation"))
+              viscosity_law=params.get("viscosity_law", "activation"),
+              partition=params.get("partition", "series"), diffusivity=params.get("diffusivity"))
     for name in ("wlf_c1", "wlf_c2", "T_ref"):
         if params.get(name) is not None:
             kw[name] = params[name]
@@ -90,7 +91,8 @@ def solve_chunk(params, r0, r1):
                   for r in range(r0, r1)])
     kw = dict(vbar=params["vbar"], Fbar=params["Fbar"], isothermal=params["isothermal"],
               power=params["power"], elastic_term=params["elastic_term"], rtol=params["rtol"],
-              scheme=params.get("scheme", "paper"), strict=False)
+              scheme=params.get("scheme", "paper"),
+              conductance=params.get("conductance", "winkler"), strict=False)
     errors = []
     try:
         rows = solver.slide(Z, params["dx"], mat, **kw)

@@ -1,0 +1,152 @@
+"""Compiled (numba) kernel of the Péclet-aware conductance: the factor ``g`` of every site.
+
+The same computation as :func:`mdrflash.conduction.site_peclet_factors` (its plain NumPy
+twin, used by the tests), in one pass over the ring: contacts as runs of cells, each run's
+centre ``c`` and half-width ``a``, ``Pe = v0 a/(2κ)``, and ``g = T̄(0)/T̄(Pe)`` with
+``T̄(Pe) ∝ Σ_cells q1 [F(x_hi) - F(x_lo)]``, ``F(x) = sign(x - c) M(|x - c|/a, Pe)``, ``M`` the
+moving disk's mean response (static closed form plus the tabulated dynamic part; the table,
+its grid and its interpolation are those of :func:`mdrflash.conduction.disk_mean_response`).
+
+Cells: paper scheme ``[i dx - dx/2, i dx + dx/2]`` for a site in contact at its vertex
+(``part`` empty); continuum scheme ``[(i+1) dx - s2, (i+1) dx - s1]`` for a segment with a
+contact part ``(s1, s2)`` [m]. Neighbouring cells belong to one contact when they touch (paper:
+both sites in contact; continuum: both segments have a part and the vertex between them is in
+contact).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _response(b, pe, nb, lnpe0, dlnpe, npe, dyn):
+    """``M(b, Pe)``, ``b`` in [0, 1] (see the module docstring)."""
+    if b < 0.0:
+        b = 0.0
+    elif b > 1.0:
+        b = 1.0
+    static = math.asin(b) + b * math.sqrt(max(1.0 - b * b, 0.0))
+    if pe <= 0.0:
+        return static
+    u = b * nb
+    ib = int(u)
+    if ib > nb - 1:
+        ib = nb - 1
+    fb = u - ib
+    pe0 = math.exp(lnpe0)
+    if pe < pe0:
+        d = ((1.0 - fb) * dyn[0, ib] + fb * dyn[0, ib + 1]) * pe / pe0
+        return static + d
+    v = (math.log(pe) - lnpe0) / dlnpe
+    jp = int(v)
+    if jp > npe - 2:
+        jp = npe - 2
+    fp = v - jp
+    if fp > 1.0:
+        fp = 1.0
+    d = ((1.0 - fp) * ((1.0 - fb) * dyn[jp, ib] + fb * dyn[jp, ib + 1])
+         + fp * ((1.0 - fb) * dyn[jp + 1, ib] + fb * dyn[jp + 1, ib + 1]))
+    return static + d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _F(x, c, a, pe, nb, lnpe0, dlnpe, npe, dyn):
+    t = (x - c) / a
+    if t >= 0.0:
+        return _response(t, pe, nb, lnpe0, dlnpe, npe, dyn)
+    return -_response(-t, pe, nb, lnpe0, dlnpe, npe, dyn)
+
+
+@njit(cache=True, nogil=True)
+def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max, g):
+    """Fill ``g`` (one factor per site, 1 outside contacts). ``part`` is ``(n, 2)`` [m] for
+    the continuum scheme, empty for the paper's. Returns the largest Pe of a contact (the
+    caller refuses values above ``pe_max``; then ``g`` is incomplete)."""
+    n = contact.shape[0]
+    continuum = part.shape[0] == n
+    npe, nb1 = dyn.shape
+    nb = nb1 - 1
+    for i in range(n):
+        g[i] = 1.0
+    has = np.zeros(n, dtype=np.bool_)
+    lo = np.empty(n)
+    hi = np.empty(n)
+    for i in range(n):
+        if continuum:
+            s1 = part[i, 0]
+            s2 = part[i, 1]
+            if s1 == s1 and s2 > s1:
+                has[i] = True
+                lo[i] = (i + 1) * dx - s2
+                hi[i] = (i + 1) * dx - s1
+        elif contact[i]:
+            has[i] = True
+            lo[i] = i * dx - 0.5 * dx
+            hi[i] = i * dx + 0.5 * dx
+    # a break in the ring: a cell not linked to the next one (i -> i+1)
+    start = -1
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        link = has[i] and has[j] and (contact[j] if continuum else True)
+        if not link:
+            start = j
+            break
+    if start < 0:
+        return 0.0  # one contact around the whole ring: no disk, g = 1
+    pe_top = 0.0
+    L = n * dx
+    k = 0
+    while k < n:
+        i = (start + k) % n
+        if not has[i]:
+            k += 1
+            continue
+        # a run of linked cells from position k (indices in ring order from start)
+        k0 = k
+        xmin = lo[i] + (L if i < start else 0.0)
+        xmax = hi[i] + (L if i < start else 0.0)
+        while True:
+            j = (start + k + 1) % n
+            ii = (start + k) % n
+            link = k + 1 < n and has[ii] and has[j] and (contact[j] if continuum else True)
+            if not link:
+                break
+            k += 1
+            xmax = hi[j] + (L if j < start else 0.0)
+        k1 = k
+        c = 0.5 * (xmin + xmax)
+        a = 0.5 * (xmax - xmin)
+        pe = v0 * a / (2.0 * kappa)
+        if pe > pe_top:
+            pe_top = pe
+        if pe > pe_max:
+            return pe_top
+        t0 = 0.0
+        t1 = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        for kk in range(k0, k1 + 1):
+            ii = (start + kk) % n
+            sh = L if ii < start else 0.0
+            q1 = p[ii] / dx
+            d0 = (_F(hi[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn)
+                  - _F(lo[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn))
+            d1 = (_F(hi[ii] + sh, c, a, pe, nb, lnpe0, dlnpe, npe, dyn)
+                  - _F(lo[ii] + sh, c, a, pe, nb, lnpe0, dlnpe, npe, dyn))
+            t0 += q1 * d0
+            t1 += q1 * d1
+            a0 += abs(q1) * d0
+            a1 += abs(q1) * d1
+        if t0 * t1 > 0.0 and abs(t0) >= signed_min * a0:
+            num = t0
+            den = t1
+        else:
+            num = a0
+            den = a1
+        gr = num / den if num * den > 0.0 else 1.0
+        for kk in range(k0, k1 + 1):
+            g[(start + kk) % n] = gr
+        k = k1 + 1
+    return pe_top
