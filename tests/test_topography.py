@@ -485,3 +485,52 @@ def test_worked_example_runs(st):
     for row in out["per_realisation"] + [out["line_scan"]]:
         assert row["converged"] and row["dT_flash"] >= row["dT_mean"] > 0
     assert out["line_scan"]["n"] == 499 and out["line_scan"]["rms_slope_change"] <= 0
+
+
+def test_sweep_over_a_measured_surface(tmp_path):
+    """``[surface] topography = "FILE"`` (a relative path, to the TOML file) replaces hurst and
+    rms_height; realisations are phase draws of the map's MDR substitute, each re-created
+    alone bit for bit and equal to the direct solve; the file's content is in the hash."""
+    import shutil
+
+    from mdrflash import sweep as sw
+    from mdrflash.topography import profile_for_realisation
+    src = os.path.join(os.path.dirname(__file__), "..", "examples", "measured_surface",
+                       "sample_map.x3p")
+    shutil.copy(src, tmp_path / "map.x3p")
+    toml = tmp_path / "s.toml"
+    toml.write_text('[surface]\nn = 256\ndx = 2e-6\nrealisations = 3\nseed = 4\n'
+                    'topography = "map.x3p"\n[material]\nshear_modulus = 1e6\n'
+                    'viscosity = 1e4\nlambda_star = 1e-6\n[axes]\nvbar = [0.3, 3.0]\n'
+                    'Fbar = [5.0]\n')
+    cfg = sw.SweepConfig.from_toml(toml)
+    assert cfg.dims == ("vbar", "Fbar", "realisation")
+    ds = sw.run_sweep(cfg, progress=False)
+    z = profile_for_realisation(str(tmp_path / "map.x3p"), n=256, dx=2e-6, seed=4, realisation=1)
+    direct = m.slide(z, 2e-6, m.Material(1e6, 1e4, lambda_star=1e-6), vbar=3.0, Fbar=5.0,
+                     isothermal=False)
+    assert float(ds["mu"].sel(vbar=3.0, Fbar=5.0, realisation=1)) == direct.mu
+    assert sw.run_point(cfg, vbar=0.3, Fbar=5.0, realisation=2)["mu"] == float(
+        ds["mu"].sel(vbar=0.3, Fbar=5.0, realisation=2))
+    h0 = cfg.config_hash()
+    with open(tmp_path / "map.x3p", "ab") as fh:
+        fh.write(b"\0")
+    assert sw.SweepConfig.from_toml(toml).config_hash() != h0
+
+
+def test_sweep_topography_bad_combinations(tmp_path):
+    from mdrflash import sweep as sw
+    base = {"surface": {"n": 64, "dx": 2e-6, "realisations": 1, "seed": 1},
+            "material": {"shear_modulus": 1e6, "viscosity": 1e4},
+            "axes": {"vbar": [1.0], "Fbar": [1.0]}}
+    with pytest.raises(m.ParameterError, match="give hurst and rms_height"):
+        sw.SweepConfig.from_dict(base)
+    d = {**base, "surface": {**base["surface"], "topography": str(tmp_path / "none.x3p")}}
+    with pytest.raises(m.ParameterError, match="not found"):
+        sw.SweepConfig.from_dict(d)
+    src = os.path.join(os.path.dirname(__file__), "..", "examples", "measured_surface",
+                       "sample_map.x3p")
+    d = {**base, "surface": {**base["surface"], "topography": src, "hurst": 0.7,
+                             "rms_height": 1e-6}}
+    with pytest.raises(m.ParameterError, match="replaces hurst"):
+        sw.SweepConfig.from_dict(d)

@@ -210,7 +210,7 @@ def _hurst(name, v):
         raise ParameterError(f"hurst must be in [-1, 3], got {v!r}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SweepConfig:
     """One rectangular sweep: axes × realisations, with the fixed surface and material.
 
@@ -222,7 +222,7 @@ class SweepConfig:
     Parameters
     ----------
     hurst : tuple of float
-        Hurst exponents H in [-1, 3].
+        Hurst exponents H in [-1, 3] (synthetic surfaces; absent with ``topography``).
     vbar : tuple of float
         Dimensionless velocities v̄ = v0 τ0/dx (Eq. 14), > 0.
     Fbar : tuple of float
@@ -232,7 +232,18 @@ class SweepConfig:
     dx : float or tuple of float
         Site spacing [m].
     rms_height : float or tuple of float
-        RMS height h [m] of every profile.
+        RMS height h [m] of every profile (synthetic surfaces).
+    topography : str, optional
+        A measured surface instead of ``hurst``/``rms_height``: a file
+        :func:`mdrflash.read_profile` reads (relative paths: to the TOML file's folder). A
+        2-D map gives its MDR substitute profile (realisations are phase draws,
+        :func:`mdrflash.topography.profile_for_realisation`); a line scan is its own single
+        realisation (``realisations = 1``, ``n`` its length at ``dx``). The file's SHA-256
+        is part of :meth:`config_hash`.
+    topography_unit : str, optional
+        Length unit of a file that states none (e.g. ``"um"``).
+    pixel_size : float, optional
+        Sample spacing of a file that states none, in its unit.
     realisations : int
         Profiles per point (>= 1), indices ``0..realisations-1``.
     seed : int
@@ -279,7 +290,8 @@ class SweepConfig:
         Label of the sweep (group name in multi-sweep files); not part of the hash.
     """
 
-    hurst: tuple = key("surface", axis="main", check=_hurst, long_name="Hurst exponent H")
+    hurst: tuple | None = key("surface", axis="main", default=None, check=_hurst,
+                              long_name="Hurst exponent H")
     vbar: tuple = key("surface", axis="main", check=_positive,
                       long_name="dimensionless velocity v0 tau0/dx (Eq. 14)")
     Fbar: tuple = key("surface", axis="main", check=_positive,
@@ -287,8 +299,12 @@ class SweepConfig:
     n: int | tuple = key("surface", "int", axis="extra", minimum=2, long_name="number of sites")
     dx: float | tuple = key("surface", axis="extra", check=_positive, units="m",
                             long_name="site spacing")
-    rms_height: float | tuple = key("surface", axis="extra", check=_positive, units="m",
-                                    long_name="RMS height h")
+    rms_height: float | tuple | None = key("surface", axis="extra", default=None,
+                                           check=_positive, units="m",
+                                           long_name="RMS height h")
+    topography: str | None = key("surface", "str", default=None)
+    topography_unit: str | None = key("surface", "str", default=None)
+    pixel_size: float | None = key("surface", default=None, check=_positive)
     realisations: int = key("surface", "int", minimum=1)
     seed: int = key("surface", "int", minimum=0)
     shear_modulus: float = key("material")
@@ -339,6 +355,22 @@ class SweepConfig:
                 if spec.choices is not None and x not in spec.choices:
                     raise ParameterError(f"{f.name} must be one of {spec.choices}, got {x!r}")
             set_(self, f.name, v)
+        if self.topography is None:
+            if self.hurst is None or self.rms_height is None:
+                raise ParameterError("give hurst and rms_height (a synthetic surface) or "
+                                     "topography = \"FILE\" (a measured one)")
+            if self.topography_unit is not None or self.pixel_size is not None:
+                raise ParameterError("topography_unit and pixel_size go with topography")
+        else:
+            if self.hurst is not None or self.rms_height is not None:
+                raise ParameterError("topography replaces hurst and rms_height (the measured "
+                                     "surface sets its spectrum and RMS height): give one")
+            if self.Lambda is not None:
+                raise ParameterError("with topography give lambda_star (Lambda needs an RMS "
+                                     "height set by the configuration)")
+            import os
+            if not os.path.isfile(self.topography):
+                raise ParameterError(f"topography file not found: {self.topography}")
         conductivities = ("lambda_star", "lambda_elastomer", "lambda_rigid")
         if self.Lambda is not None and any(getattr(self, k) is not None for k in conductivities):
             raise ParameterError("give Lambda or a conductivity (lambda_star, lambda_elastomer, "
@@ -361,14 +393,14 @@ class SweepConfig:
         base = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         for act, lam, h in itertools.product(_as_tuple(self.activation),
                                              _as_tuple(self.Lambda) or (None,),
-                                             _as_tuple(self.rms_height)):
+                                             _as_tuple(self.rms_height) or (None,)):
             yield dict(base, activation=act, Lambda=lam, rms_height=h)
 
     # -- shape -------------------------------------------------------------------------------
     @property
     def axes(self):
         """Dimensions of one solve's parameters, in order: ``{name: tuple of values}``."""
-        out = {k: getattr(self, k) for k in MAIN_AXES}
+        out = {k: getattr(self, k) for k in MAIN_AXES if getattr(self, k) is not None}
         for k in EXTRA_AXES:
             v = getattr(self, k)
             if isinstance(v, tuple):
@@ -480,6 +512,9 @@ class SweepConfig:
         from ..provenance import package_version
         d = self.to_dict()
         d.pop("name")
+        if self.topography is not None:  # the measured surface itself, not only its path
+            from ..topography import file_sha256
+            d["surface"]["topography_sha256"] = file_sha256(self.topography)
         blob = json.dumps({"schema": SCHEMA_VERSION, "version": package_version(), "config": d},
                           sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()
@@ -511,14 +546,23 @@ def _as_tuple(v):
 # ---------------------------------------------------------------------------------------------
 
 def read_toml(path):
-    """The dict of a TOML file; :class:`ParameterError` if missing or invalid."""
+    """The dict of a TOML file; :class:`ParameterError` if missing or invalid. A relative
+    ``topography`` path is taken relative to the TOML file's folder."""
+    import os
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            d = tomllib.load(fh)
     except FileNotFoundError:
         raise ParameterError(f"sweep configuration not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: invalid TOML: {exc}") from None
+    base = os.path.dirname(os.path.abspath(path))
+    for table in [d] + [e for e in d.get("sweep", []) if isinstance(e, dict)]:
+        surf = table.get("surface")
+        if isinstance(surf, dict) and isinstance(surf.get("topography"), str) \
+                and not os.path.isabs(surf["topography"]):
+            surf["topography"] = os.path.join(base, surf["topography"])
+    return d
 
 
 def is_multi(d):

@@ -64,8 +64,9 @@ def build_dataset(config, arrays, *, errors=(), run_attrs=None, run_provenance=N
         mat = material_for(p)
         if mat.thermal:
             lam.add(mat.lambda_star)
-            Lam.add(mat.shear_modulus * p["rms_height"] ** 2
-                    / (mat.lambda_star * mat.relaxation_time * mat.T0))
+            if p["rms_height"] is not None:  # (a measured surface sets its own h)
+                Lam.add(mat.shear_modulus * p["rms_height"] ** 2
+                        / (mat.lambda_star * mat.relaxation_time * mat.T0))
     cfg = config.to_dict()
     parameters, timings = run_provenance or ({}, {})
     ds.attrs = {

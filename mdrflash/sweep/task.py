@@ -65,6 +65,22 @@ def material_for(params):
     return Material(params["shear_modulus"], params["viscosity"], **kw)
 
 
+def profile_of(params, r):
+    """Realisation ``r`` of a point's surface [m]: a self-affine profile (``hurst``,
+    ``rms_height``), or, with ``topography``, realisation ``r`` of the measured surface
+    (:func:`mdrflash.topography.profile_for_realisation`: phase draws of a map's MDR
+    substitute; a line scan is its own single realisation)."""
+    if params.get("topography") is not None:
+        from ..topography import profile_for_realisation
+        return profile_for_realisation(params["topography"], n=params["n"], dx=params["dx"],
+                                       seed=params["seed"], realisation=r,
+                                       unit=params.get("topography_unit"),
+                                       pixel_size=params.get("pixel_size"))
+    return surface.self_affine_profile(params["n"], params["dx"], params["rms_height"],
+                                       params["hurst"],
+                                       rng=surface.realisation_rng(params["seed"], r))
+
+
 def solve_chunk(params, r0, r1):
     """Solve realisations ``r0 .. r1-1`` of one point (the unit of work of a sweep).
 
@@ -85,10 +101,7 @@ def solve_chunk(params, r0, r1):
     """
     t, c = time.perf_counter(), time.process_time()
     mat = material_for(params)
-    Z = np.stack([surface.self_affine_profile(params["n"], params["dx"], params["rms_height"],
-                                              params["hurst"],
-                                              rng=surface.realisation_rng(params["seed"], r))
-                  for r in range(r0, r1)])
+    Z = np.stack([profile_of(params, r) for r in range(r0, r1)])
     kw = dict(vbar=params["vbar"], Fbar=params["Fbar"], isothermal=params["isothermal"],
               power=params["power"], elastic_term=params["elastic_term"], rtol=params["rtol"],
               scheme=params.get("scheme", "paper"),
@@ -119,7 +132,7 @@ def solve_chunk(params, r0, r1):
     return out
 
 
-def run_point(config, hurst, vbar, Fbar, realisation, **axes):
+def run_point(config, hurst=None, vbar=None, Fbar=None, realisation=0, **axes):
     """Re-run one solve of a sweep alone.
 
     Parameters
@@ -140,6 +153,9 @@ def run_point(config, hurst, vbar, Fbar, realisation, **axes):
         entry of the sweep's dataset.
     """
     r = _integer("realisation", realisation, 0)
-    params = config.point(hurst=hurst, vbar=vbar, Fbar=Fbar, **axes)
+    values = dict(vbar=vbar, Fbar=Fbar, **axes)
+    if hurst is not None:
+        values["hurst"] = hurst
+    params = config.point(**values)
     res = solve_chunk(params, r, r + 1)
     return {name: res[name][0].item() for name in VARIABLES}
