@@ -27,13 +27,23 @@ Conventions
 
 Touchdown root (:func:`_touchdown`): the gap is convex on a segment, so Newton's method
 started left of the first zero converges to it monotonically from the left, never
-overshooting. The iteration is done on ``h(σ) = ln(w(σ)/d(σ))`` — convex as well
-(``-ln d`` is convex for linear ``d``) and nearly linear where the exponential dominates,
-so it converges in a few steps where Newton on ``G`` itself would crawl (``G`` is steep
-and curved for ``x`` up to ~100, i.e. ``v̄ = 0.01``). Where ``d <= 0`` at an iterate the step
-is taken on ``G``. The root is found to a relative step of 4 ε; it costs one ``exp`` and
-one ``log`` per iteration (typically 3-6 iterations) and is needed once per touchdown,
-i.e. about once per contact per pass.
+overshooting. Where the exponential is gently curved over the bracket (``x σ_hi <= 1``), the
+iteration starts at the first root of the gap's quadratic Taylor model (which lies above the
+gap, so its root is right of the gap's: the first Newton step on ``G`` lands left of the
+root, then the iterates increase monotonically). Otherwise it is done on
+``h(σ) = ln(w(σ)/d(σ))`` from σ = 0 — convex as well (``-ln d`` is convex for linear ``d``)
+and nearly linear where the exponential dominates, so it converges in a few steps where
+Newton on ``G`` itself would crawl (``G`` is steep and curved for ``x`` up to ~100, i.e.
+``v̄ = 0.01``); where ``d <= 0`` at an iterate the step is taken on ``G``. Precision: ``G`` is
+evaluated as ``w_a e^{-xσ} - d_a - Δσ`` with the entry values of the pass, ``h`` as the log
+of a ratio near 1, and the iteration stops at a relative step of 4 ε, so the root is
+exact to rounding (its conditioning is that of the gap: ill-conditioned only at tangency,
+where the contact part it opens has zero length and zero force). Cost: one ``exp`` per
+iteration (plus one ``log`` in the ``h`` form); measured on H = 0.7, F̄ = 5, five
+realisations of n = 5000: 2.2 iterations on average at v̄ = 0.01, 2.9 at 0.1, 3.6 at 1 and
+4.1 at 10 (at most 13), for 3-7 touchdowns per pass over 5000 segments — a few hundred
+nanoseconds per pass. The rare segments that need it are evaluated by a called (not
+inlined) function so that the hot loops of the passes stay small.
 
 The plain-Python twin used by the tests is :mod:`mdrflash.reference_continuum`.
 """
