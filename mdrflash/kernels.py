@@ -477,10 +477,11 @@ def _dphi(theta, ph, vl):
 
 @njit(cache=True, nogil=True)
 def _root_contact(a, b, vl, th0):
-    """Root of θ - a - b φ(θ); returns ``(θ, φ(θ), ok)``."""
+    """Root of θ - a - b φ(θ); returns ``(θ, φ(θ), ok)``; ``ok`` is False for a root
+    outside the law's admissible ``(θ_lo, θ_hi)``."""
     th_lo = vl[3]
     if b == 0.0:
-        return a, _phi(max(a, th_lo), vl), a > th_lo
+        return a, _phi(max(a, th_lo), vl), a > th_lo and a < vl[4]
     lo = a  # g(a) = -b φ(a) <= 0
     if a < th_lo:
         lo = th_lo
@@ -494,7 +495,7 @@ def _root_contact(a, b, vl, th0):
         ph = _phi(th, vl)
         g = th - a - b * ph
         if g == 0.0:
-            return th, ph, True
+            return th, ph, th < vl[4]
         if g < 0.0:
             lo = th
         else:
@@ -504,11 +505,11 @@ def _root_contact(a, b, vl, th0):
         nxt = th - g / dg if dg > 0.0 else np.nan
         step = nxt - th
         if abs(step) <= NEWTON_TOL * th:
-            return th, ph, True
+            return th, ph, th < vl[4]
         if abs(step) <= STEP_LIN * th and nxt > lo and nxt < hi:
             # the Newton step leaves an error O(step²) ~ 1e-16: take it and carry φ
             # to first order instead of evaluating the exponential once more
-            return nxt, ph + dph * step, True
+            return nxt, ph + dph * step, nxt < vl[4]
         if not (nxt > lo and nxt < hi):
             if hi == np.inf:
                 nxt = 2.0 * th if th > 0.5 else 1.0
@@ -524,7 +525,8 @@ def _root_contact(a, b, vl, th0):
 def _root_free(cc, x0, vl, th0):
     """Root of θ - 1 - c (1 - exp(-2 x0/φ(θ))) in [1, 1 + c].
 
-    Returns ``(θ, φ(θ), exp(-x0/φ(θ)), ok)``.
+    Returns ``(θ, φ(θ), exp(-x0/φ(θ)), ok)``; ``ok`` is False also for a root above the law's
+    admissible ``θ_hi`` (no admissible temperature on this branch).
     """
     if cc == 0.0:
         return 1.0, 1.0, math.exp(-x0), True
@@ -538,7 +540,7 @@ def _root_free(cc, x0, vl, th0):
         ex = math.exp(-2.0 * x0 / ph)
         g = th - 1.0 - cc * (1.0 - ex)
         if g == 0.0:
-            return th, ph, math.sqrt(ex), True
+            return th, ph, math.sqrt(ex), th < vl[4]
         if g < 0.0:
             lo = th
         else:
@@ -549,10 +551,10 @@ def _root_free(cc, x0, vl, th0):
         nxt = th - g / dg if dg > 0.0 else np.nan
         step = nxt - th
         if abs(step) <= NEWTON_TOL * th:
-            return th, ph, math.sqrt(ex), True
+            return th, ph, math.sqrt(ex), th < vl[4]
         if abs(step) <= STEP_LIN * th and nxt > lo and nxt < hi:
             e = math.sqrt(ex)
-            return nxt, ph + dph * step, e * (1.0 + 0.5 * q * step), True
+            return nxt, ph + dph * step, e * (1.0 + 0.5 * q * step), nxt < vl[4]
         if not (nxt > lo and nxt < hi):
             nxt = 0.5 * (lo + hi)
         th = nxt
