@@ -44,7 +44,7 @@ def _stale_api_pages():
             if name.endswith(".rst") and name[:-4] not in listed]
 
 
-exclude_patterns = ["_build", "_readme_draft.md"] + _stale_api_pages()
+exclude_patterns = ["_build"] + _stale_api_pages()
 
 # MyST: $...$ and $$...$$ math, ::: fences for directives (the equation captions)
 myst_enable_extensions = ["dollarmath", "colon_fence"]
@@ -75,6 +75,9 @@ DOCSTRING_FIXES = {
     "fem_reference.forms": [("|", r"\|")],
     # autosummary's summary ends at ". " and cuts the literal ``r0 .. r1-1`` in two
     "mdrflash.sweep.solve_chunk": [("``r0 .. r1-1``", "``r0`` to ``r1 - 1``")],
+    "mdrflash.sweep.task.solve_chunk": [("``r0 .. r1-1``", "``r0`` to ``r1 - 1``")],
+    # |q1| in the #: comment is read as a substitution reference
+    "mdrflash.conduction.SIGNED_HEAT_MIN": [("|", r"\|")],
     # |ΔT/T0| is read as a substitution reference
     "validation.check_collapse.FLOOR": [("|", r"\|")],
     # a paragraph directly after a bullet list needs a blank line
@@ -82,11 +85,78 @@ DOCSTRING_FIXES = {
 }
 
 
+#: Temporary stand-ins for names that a listed module imports from another module of the
+#: project which no longer defines them (the module is broken: autosummary cannot import it and
+#: the build fails). Key: the listed module; value: (module, attribute, dotted name of the
+#: object to put there) triples, set only for the build. Fix the module and remove its entry:
+#: the build fails when the module imports without the stand-in.
+IMPORT_FIXES = {
+    # still reads validation._common.LAMBDA_STAR, which the restructuring moved to mdrflash.paper
+    "validation.check_fem_state": [("validation._common", "LAMBDA_STAR",
+                                    "mdrflash.paper.LAMBDA_STAR")],
+}
+
+
+def _resolve(dotted):
+    import importlib
+    module, _, attr = dotted.rpartition(".")
+    return getattr(importlib.import_module(module), attr)
+
+
+def _apply_import_fixes():
+    """Import every module of :data:`IMPORT_FIXES`; the ones that import without their
+    stand-ins are returned (stale entries)."""
+    import importlib
+    stale = []
+    for name, fixes in IMPORT_FIXES.items():
+        try:
+            importlib.import_module(name)
+        except AttributeError:
+            for module, attr, source in fixes:
+                setattr(importlib.import_module(module), attr, _resolve(source))
+            importlib.import_module(name)
+        else:
+            stale.append(name)
+    return stale
+
+
+_STALE_IMPORT_FIXES = _apply_import_fixes()
+
+
+def _fixes_used(env):
+    """``{docname: names of DOCSTRING_FIXES applied while reading it}``, kept in the build
+    environment so that an incremental build (which rereads only changed pages) still knows
+    which entries are in use."""
+    if not hasattr(env, "mdrflash_fixes_used"):
+        env.mdrflash_fixes_used = {}
+    return env.mdrflash_fixes_used
+
+
+def _purge_fixes(app, env, docname):
+    _fixes_used(env).pop(docname, None)
+
+
+def _warn_stale_fixes(app, exception):
+    from sphinx.util import logging
+    log = logging.getLogger(__name__)
+    for name in _STALE_IMPORT_FIXES:
+        log.warning("IMPORT_FIXES[%r]: the module imports without its stand-ins; remove the "
+                    "entry", name)
+    if exception is None:
+        used = set().union(*_fixes_used(app.env).values())
+        for name in sorted(set(DOCSTRING_FIXES) - used):
+            log.warning("DOCSTRING_FIXES[%r]: no such object is documented; remove the entry",
+                        name)
+
+
 def _apply_docstring_fixes(app, what, name, obj, options, lines):
     from sphinx.util import logging
     fixes = DOCSTRING_FIXES.get(name)
     if not fixes:
         return
+    docname = app.env.docname
+    if docname:
+        _fixes_used(app.env).setdefault(docname, set()).add(name)
     text = "\n".join(lines)
     for old, new in fixes:
         if old not in text:
@@ -101,3 +171,5 @@ def _apply_docstring_fixes(app, what, name, obj, options, lines):
 def setup(app):
     # before numpydoc (priority 500) reformats the docstring
     app.connect("autodoc-process-docstring", _apply_docstring_fixes, priority=100)
+    app.connect("env-purge-doc", _purge_fixes)
+    app.connect("build-finished", _warn_stale_fixes)
