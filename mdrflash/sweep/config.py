@@ -371,6 +371,9 @@ class SweepConfig:
             import os
             if not os.path.isfile(self.topography):
                 raise ParameterError(f"topography file not found: {self.topography}")
+        if self.conductance == "peclet" and self.diffusivity is None:
+            raise ParameterError("conductance = \"peclet\" needs the elastomer's diffusivity "
+                                 "([material] diffusivity [m^2/s], > 0)")
         conductivities = ("lambda_star", "lambda_elastomer", "lambda_rigid")
         if self.Lambda is not None and any(getattr(self, k) is not None for k in conductivities):
             raise ParameterError("give Lambda or a conductivity (lambda_star, lambda_elastomer, "
