@@ -1,6 +1,6 @@
 """Analytic results of Heise (2015) as library code: spectral moments (Eqs. 4-6), the
 full-contact state (Eqs. 46-52), the full-contact temperature estimates (Eqs. 55-56) and the
-dimensionless groups (PHYSICS.md §5). Tests and validation import these; nothing is re-typed.
+dimensionless groups (:doc:`/model/groups`). Tests and validation import these; nothing is re-typed.
 
 Conventions: as in :mod:`mdrflash.solver` (``d_i = z_i + z0``, material moves ``i+1 -> i``,
 ``e = exp(-dt/τ)``, trapezoidal elastic force term). ``g`` is the discrete RMS slope
@@ -167,7 +167,7 @@ def full_contact_B(stiffness, relaxation_time, velocity, rms_slope, lambda_star,
 
 
 def full_contact_B_dimensionless(Lambda, vbar_, rms_slope, dx, rms_height):
-    """``B = 2 Λ v̄² (g dx/h)²`` (PHYSICS.md §5; ν = 1/2)."""
+    """``B = 2 Λ v̄² (g dx/h)²`` (:doc:`/model/groups`; ν = 1/2)."""
     return 2.0 * Lambda * vbar_ ** 2 * (rms_slope * dx / rms_height) ** 2
 
 

@@ -339,7 +339,7 @@ def fit_dataset(ds, variable, along, xmin=None, xmax=None, *, at=None, n_boot=10
 
 
 def paper_exponents(hurst):
-    """The paper's empirical exponents (Heise 2015, Eq. 58; PHYSICS.md §6) at ``hurst``.
+    """The paper's empirical exponents (Heise 2015, Eq. 58; :doc:`/model/fits`) at ``hurst``.
 
     Piecewise linear in H, read from a garbled text: treat as approximate. Each middle formula
     is used on its closed lower bound (``0 <= H < 1`` etc.). The printed formulas are kept as

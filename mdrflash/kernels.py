@@ -1,7 +1,9 @@
 """Compiled (numba) kernels of the steady Kelvin MDR chain. float64 arrays and scalars only.
 
-Conventions (PHYSICS.md §2-3)
------------------------------
+Conventions
+-----------
+The model: :doc:`/model/chain`, :doc:`/model/temperature`.
+
 * Sites ``i = 0..n-1``, periodic. Material moves from site ``i+1`` to site ``i`` in one step
   ``dt = dx/v0``; "upstream" of ``i`` is ``i+1``.
 * ``d_i = z_i + z0`` is the indentation of the rigid profile, ``w_i >= 0`` the elastomer
@@ -248,7 +250,7 @@ def solve_force_batch(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W, Fo, C,
 
 @njit(cache=True, nogil=True, inline="always")
 def _site_power(i, w, f, contact, ti, k, inv_dt, dissipated):
-    """Power of site ``i`` [W] (PHYSICS.md §3): contact ``f (w_i - w_{i+1})/dt`` (paper) or
+    """Power of site ``i`` [W] (:doc:`/model/temperature`): contact ``f (w_i - w_{i+1})/dt`` (paper) or
     ``k τ_i ((w_i - w_{i+1})/dt)²`` (dissipated); free ``k (w_{i+1}² - w_i²)/(2 dt)``.
     Same formula as :func:`mdrflash.solver.site_power`."""
     n = w.shape[0]

@@ -1,7 +1,7 @@
 """The paper's set-up and the grids of its figures (Heise 2015, Section 3 and Figs. 4-8), defined
 once; the sweep examples, the validation report, the benchmarks and the tests use these.
 
-Set-up (Section 3; PHYSICS.md §6): ``N`` = 5000 sites of ``DX`` = 2 µm, RMS height
+Set-up (Section 3; :doc:`/model/fits`): ``N`` = 5000 sites of ``DX`` = 2 µm, RMS height
 ``RMS_HEIGHT`` = 1 µm, shear modulus ``SHEAR_MODULUS`` G = 1 MPa, viscosity ``VISCOSITY``
 η0 = 1e4 Pa s (τ0 = η0/G = 10 ms), ``T0`` = 300 K, ``ACTIVATION`` Ũ = 8.67 (a 30 K rise
 halves η); 200 realisations per point. The effective conductivity ``LAMBDA_STAR`` λ* =

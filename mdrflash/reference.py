@@ -1,6 +1,6 @@
 """Slow, obvious plain-Python twins of the compiled kernels, for tests and benchmarks only.
 
-Written independently of :mod:`mdrflash.kernels` from PHYSICS.md §2-3: plain lists, one site
+Written independently of :mod:`mdrflash.kernels` from :doc:`/model/chain`, :doc:`/model/temperature`: plain lists, one site
 at a time, scipy's ``brentq`` for every scalar root in the thermal twin. Same conventions:
 ``d_i = z_i + z0``; material moves from site ``i+1`` to ``i``; ``w_i^free = e_i w_{i+1}``;
 contact iff ``d_i > 0`` and ``d_i >= w_i^free``; trapezoidal force term.
@@ -114,7 +114,7 @@ def _phi(theta, U):
 
 
 def site_temperature(d, u, x0, U, cth, k, dt, paper):
-    """Self-consistent ``(θ, contact)`` of one site with brentq, per PHYSICS.md §3.
+    """Self-consistent ``(θ, contact)`` of one site with brentq, per :doc:`/model/temperature`.
 
     ``cth = 1/(2 λ* dx T0)``. The branch with the site's contact status at θ = 1 is tried
     first; returns ``(None, None)`` when neither branch is self-consistent.

@@ -1,6 +1,6 @@
-"""Slow, obvious plain-Python twin of the continuum-consistent scheme (PHYSICS.md §8).
+"""Slow, obvious plain-Python twin of the continuum-consistent scheme (:doc:`/model/continuum`).
 
-Written from PHYSICS.md §2, §3 and §8 alone, for tests and benchmarks only: plain floats and
+Written from :doc:`/model/chain`, :doc:`/model/temperature` and §8 alone, for tests and benchmarks only: plain floats and
 lists, one segment at a time, closed forms where they exist and scipy's ``brentq`` for every
 scalar root. The compiled kernels of ``scheme="continuum"`` are compared against it.
 
@@ -175,7 +175,7 @@ def _touchdown(d_a, D, dx, ell, w_a):
 
 
 def segment(d_a, D, dx, ell, w_a, enter_contact, kp, v0):
-    """Exact steady state of the material on one segment (PHYSICS.md §8).
+    """Exact steady state of the material on one segment (:doc:`/model/continuum`).
 
     Parameters
     ----------

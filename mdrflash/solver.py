@@ -1,7 +1,10 @@
 """Steady sliding of the Kelvin MDR chain over a rigid rough profile: :func:`slide`.
 
-Conventions (PHYSICS.md §2-5)
------------------------------
+Conventions
+-----------
+The model: :doc:`/model/chain`, :doc:`/model/temperature`, :doc:`/model/full-contact`,
+:doc:`/model/groups`.
+
 * The rigid surface moves at ``v0`` in +x; in its frame the elastomer moves from site ``i+1``
   to site ``i`` in one step ``dt = dx/v0``.
 * ``d_i = z_i + z0`` is the indentation (``z0`` = ``indentation``, the rigid shift of Eq. 19),
@@ -215,7 +218,7 @@ def _one_of(names, values):
 def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None, Fbar=None,
           indentation=None, isothermal=True, power="paper", elastic_term="trapezoid",
           scheme="paper", conductance="winkler", rtol=FORCE_RTOL, strict=True):
-    """Steady sliding of the Kelvin chain over ``profile`` (PHYSICS.md §2-3).
+    """Steady sliding of the Kelvin chain over ``profile`` (:doc:`/model/chain`, :doc:`/model/temperature`).
 
     Parameters
     ----------
@@ -239,7 +242,7 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
         True: viscosity fixed at η0 (temperatures are still evaluated when λ* is finite).
         False: every site's viscosity at its own temperature, solved self-consistently.
     power : {"paper", "dissipated"}
-        Site power model (PHYSICS.md §3).
+        Site power model (:doc:`/model/temperature`).
     elastic_term : {"trapezoid", "paper"}
         Elastic part of the contact force: ``(w_i + w_{i+1})/2`` (default) or ``w_i``
         (paper scheme only; the continuum scheme integrates the force exactly).
@@ -530,7 +533,7 @@ def _warm_start_max(mat):
 
 
 def site_power(w, f, contact, tau, k, dt, model):
-    """Power per site [W] from a steady state (PHYSICS.md §3).
+    """Power per site [W] from a steady state (:doc:`/model/temperature`).
 
     Parameters
     ----------

@@ -8,7 +8,7 @@ the codes), and the fits and the validation report read it back as integers.
 
 Which solves count: :func:`usable` is the one rule the fits (:mod:`mdrflash.fit`), the
 report and its figures (``validation/``) apply. A target force inside a force jump or a
-thermal force jump (PHYSICS.md §2-3) has no state that meets it exactly; the solver returns
+thermal force jump (:doc:`/model/chain`, :doc:`/model/temperature`) has no state that meets it exactly; the solver returns
 the nearest self-consistent state, flagged, with its force residual. Such a state is a real
 steady state at a slightly different force and stands in for the target when it is within
 :data:`USABLE_FORCE_RTOL` of it.

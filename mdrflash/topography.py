@@ -14,7 +14,7 @@ Both return a :class:`Profile` (``heights`` [m], ``dx`` [m], ``source``, ``info`
 
 Conventions
 -----------
-* Heights are returned in metres, positive **towards the elastomer** (PHYSICS.md §1). A
+* Heights are returned in metres, positive **towards the elastomer** (:doc:`/model/surface`). A
   profilometer or AFM measures the height of the counter surface above its mean plane, peaks
   up; the elastomer lies on top, so a measured peak is a peak of ``z``: the sign is kept. The
   scan's x axis is the chain's x axis: the rigid surface moves in +x relative to the elastomer
@@ -418,7 +418,7 @@ def read_profile(source, *, dx=None, unit=None, pixel_size=None, periodic=None,
         Site spacing of the result [m]; default the scan's own spacing. Otherwise the scan is
         resampled by linear interpolation between the measured points: that is the
         piecewise-linear profile through the samples on which the continuum scheme
-        (PHYSICS.md §8) works, so resampling adds no shape the measurement does not have.
+        (:doc:`/model/continuum`) works, so resampling adds no shape the measurement does not have.
         A ``dx`` within ``SPACING_RTOL`` of the file's pixel size is taken as that pixel size
         (files store sizes in single precision) and the heights are used as they are.
         Required for non-uniformly spaced scans.
@@ -728,7 +728,7 @@ def mdr_substitute_spectrum(source, *, n, dx, unit=None, pixel_size=None, period
     band = (qm >= lo) & (qm <= hi * (1 + 1e-12))
     isotropic = qm <= spec["q_max"] * (1 + 1e-12)
     # the radial average smooths the square lattice's uneven mode count per ring; scale to
-    # the map's variance in the common band, exactly (PHYSICS.md §1: RMS height exact)
+    # the map's variance in the common band, exactly (docs/model/surface.md: RMS height exact)
     normalisation = float(np.sum(vm[band]) / np.sum(power))
     power = power * normalisation
     k_ = 2.0 * np.sin(q1 * dx / 2.0) / dx
@@ -836,7 +836,7 @@ def mdr_substitute_profile(source, *, n, dx, seed, realisation=0, unit=None, pix
     ``[q_k - π/(n dx), q_k + π/(n dx)]``; the powers are then scaled by one factor
     (``info["normalisation"]``, 1 within a few % — the ring average smooths the square
     lattice's uneven count of modes per ring) so that the mean-square height is the map's
-    variance in the common band exactly. Amplitudes are deterministic (PHYSICS.md §1) and
+    variance in the common band exactly. Amplitudes are deterministic (:doc:`/model/surface`) and
     the phases alone are random. Hence, independently of the realisation (Parseval):
 
     * the substitute's mean-square height equals the map's variance in the common band
@@ -857,7 +857,7 @@ def mdr_substitute_profile(source, *, n, dx, seed, realisation=0, unit=None, pix
     ``isotropic_gradient2_fraction`` (share inside the inscribed circle).
 
     The chain's discrete slope ``rms_slope(z, dx)`` (``info["rms_slope"]``) is smaller than
-    the spectral one where short waves dominate (PHYSICS.md §1: mode factor
+    the spectral one where short waves dominate (:doc:`/model/surface`: mode factor
     ``(sin(q dx/2)/(q dx/2))²``); so is the map's finite-difference gradient
     (``info["map_rms_gradient"]``), by a different, direction-dependent factor: compare
     spectral with spectral.

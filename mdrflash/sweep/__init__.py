@@ -26,7 +26,7 @@ Conventions
   are the same at every ``hurst``, ``vbar``, ``Fbar``, ... (common random numbers), so the
   curves of one realisation over an axis are smooth and differences between points are not
   blurred by profile-to-profile noise.
-* **Dimensionless thermal coupling** (PHYSICS.md §5): ``Λ = G h²/(λ* τ0 T0)``; a sweep that
+* **Dimensionless thermal coupling** (:doc:`/model/groups`): ``Λ = G h²/(λ* τ0 T0)``; a sweep that
   gives ``Lambda`` sets ``λ* = G h²/(Λ τ0 T0)`` per point.
 * Temperatures are stored in kelvin (``dT_mean``, ``dT_flash``); divide by the dataset
   attribute ``T0`` for ``ΔT/T0``. ``status`` holds :class:`mdrflash.status.Status` codes.

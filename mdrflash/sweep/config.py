@@ -31,8 +31,8 @@ conductivity, the default of ``isothermal``) are in :meth:`SweepConfig.__post_in
 
 Nomenclature: ``hurst`` H, ``vbar`` v̄ = v0 τ0/dx (Eq. 14), ``Fbar`` F̄ = F_N/(k h) (Eq. 51),
 ``rms_height`` h [m], ``dx`` site spacing [m], ``n`` number of sites, ``Lambda`` Λ =
-G h²/(λ* τ0 T0) (PHYSICS.md §5), ``activation`` Ũ = U0/(k_B T0), ``power`` the site power
-model (PHYSICS.md §3).
+G h²/(λ* τ0 T0) (:doc:`/model/groups`), ``activation`` Ũ = U0/(k_B T0), ``power`` the site power
+model (:doc:`/model/temperature`).
 """
 
 import dataclasses
