@@ -93,11 +93,11 @@ def run_contact() -> dict:
     """One chain contact (paper set-up, H = 0.7, n = 1024, hottest contact) at Pe = 0 and Pe <= 10."""
     import mdrflash
     from fem_reference import chain
-    from mdrflash.conduction import chain_contacts, provisional_state
+    from mdrflash.conduction import chain_contacts
 
     mat = mdrflash.Material(1e6, 1e4, lambda_star=1e-6)
     z = mdrflash.self_affine_profile(1024, 2e-6, 1e-6, 0.7, seed=3)
-    contact = chain_contacts(provisional_state(z, 2e-6, mat, vbar=1.0, Fbar=5.0, isothermal=False)).hottest(1)[0]
+    contact = chain_contacts(mdrflash.slide(z, 2e-6, mat, vbar=1.0, Fbar=5.0, isothermal=False)).hottest(1)[0]
     solve.clear_cache()
     t0 = time.perf_counter()
     base = chain.contact_fem(contact, 0.0, mat.lambda_star)

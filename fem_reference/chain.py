@@ -4,32 +4,70 @@ For each chosen contact of a state (``mdrflash.conduction.chain_contacts``: cent
 ``a``, symmetrised heat line density ``q1`` from its sites' powers) the disk of radius ``a`` is
 heated by the MDR image ``q3(r)`` of ``q1`` and solved at ``Pe = v0 a/(2κ)`` (axisymmetric at
 Pe = 0, 3D otherwise; ``bc="radial-flux"`` of :func:`fem_reference.solve.disk`, exact load).
-Three disk temperatures per contact, each ``{"mean_dT", "max_dT"}`` [K]:
+Per contact, each ``{"mean_dT", "max_dT"}`` [K] of the disk:
 
 ``fem``
-    The field solution: the true temperature of the half-space (conductivity ``λ*``) for that
+    The field solution for the state's heat: the true temperature of the half-space for that
     heat.
 ``winkler``
-    The chain's Winkler temperatures ``T1`` mapped to the disk by ``T3`` (exact at Pe = 0).
+    The Winkler chain's temperatures ``T1 = T - T0`` mapped to the disk by ``T3`` (exact at
+    Pe = 0).
 ``peclet_aware``
-    The same for the Péclet-aware chain. Until ``slide(..., conductance="peclet")`` exists
-    this is the *fixed-heat* estimate ``T3/g`` with the shipped factor
-    :func:`mdrflash.conduction.peclet_conductance_factor` of the contact's own heat
-    (``method`` says which; ``factors`` lists the candidates).
+    The same for the Péclet-aware chain, ``slide(..., conductance="peclet")`` solved from the
+    state's own inputs with ``Material.diffusivity = κ`` (a real re-solve, self-consistent with
+    its contact extents), plus ``factor``, the re-solved ``peclet_factor`` of the contact, and
+    ``signed_factor``, the shape-aware factor of the contact's signed heat (they differ where the
+    paper power makes the heat change sign so much that the chain takes the factor of ``|q1|``;
+    ``heat_net_over_abs`` is ``∫q1/∫|q1|`` of the symmetrised heat).
+``peclet_fixed_heat``
+    A second, clearly labelled estimate: the state's ``T3`` divided by the shape-aware factor
+    of the state's own heat (no re-solve: the heat is kept fixed).
+
+Which chain is re-solved: a Winkler state (``conductance="winkler"``, the usual case) is the
+``winkler`` chain itself and is re-solved with ``conductance="peclet"``; a Péclet-aware state
+saved with the same κ is the ``peclet_aware`` chain and is re-solved with
+``conductance="winkler"``; otherwise both are re-solved. A re-solve uses ``strict=False``: its
+status is recorded (``chains``); a re-solve that failed (or did not converge, except for a
+flagged force-jump state within 5 % of its target force, :func:`mdrflash.usable`, reported
+with ``converged: false`` and its ``status``) reports ``converged: false`` and no
+temperatures (``mean_dT = max_dT = None``). The state's own numbers are always reported.
+
+Matching the re-solved contacts to the state's: a contact of the re-solved chain belongs to a
+contact of the state when their extents ``[c - a, c + a]`` overlap on the ring (overlap longer
+than 1e-9 dx). ``match`` says how: ``"self"`` (the chain is the state), ``"same"`` (one
+contact with the same extents), ``"changed"`` (one contact, other extents), ``"split"``
+(several re-solved contacts overlap the state's contact), ``"merged"`` (the re-solved contact
+also overlaps another contact of the state), ``"vanished"`` (none). The reported numbers are
+those of the overlapping contact with the largest overlap (``parts`` lists all of them, each
+with its centre, half-width, Pe, heat, factor and disk temperatures); with ``"merged"`` they
+belong to the merged contact's larger disk.
+
+Like with like: each chain entry also holds the FEM of that chain's *own* contact heat
+(``fem``; the numbers of the state's FEM when the heat is the same to 1e-9, as in an
+isothermal state, where the conductance does not change the powers), and
+``fem_over_chain = {"mean", "max"}``, the FEM over the chain's disk temperatures, from the
+corrected FEM where there is one.
+
+The FEM body: a single half-space of the state's conductivity ``λ*`` (with
+``partition="series"`` and a finite ``lambda_rigid`` this is the single body of the harmonic
+mean: the series law has no 3D analogue for heat generated at the interface); with
+``partition="parallel"`` the two-body :func:`fem_reference.solve.interface_heat` (elastomer
+``lambda_elastomer`` streaming at Pe, counter body ``lambda_rigid`` at rest, heat generated at
+their common disk). ``fem_model`` names the one used.
 
 Conventions: the contact frame of the FEM has the material streaming along +x; the heat is
 symmetrised, so the chain's own direction (material moving towards -x) does not enter. The
-FEM body has the conductivity ``λ*`` of the state's material (``λ_elastomer`` when the counter
-body is a perfect conductor, the paper's case).
+heat of free sites (the material just behind a contact, ``trailing_heat``) is not put on any
+disk: it is released by the relaxing elastomer on its free surface; each state reports the
+fraction of its heat that is outside contacts.
 
-Saved states: :func:`load_state` reads a state file with ``mdrflash.load_state`` when the
-installed mdrflash has it; otherwise (provisional, until ``mdrflash slide --save`` exists) a
-file written by :func:`save_provisional_state`.
+Saved states: :func:`load_state` is :func:`mdrflash.load_state` (files of
+``mdrflash slide ... --save`` / ``SlideResult.save``); a :func:`mdrflash.slide` result can be
+passed directly as well.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -40,108 +78,45 @@ from fem_reference import solve
 from fem_reference.provenance import provenance
 
 __all__ = [
-    "PROVISIONAL_FORMAT",
     "load_state",
-    "save_provisional_state",
     "parse_contacts",
     "contact_fem",
+    "match_contacts",
     "state_crosscheck",
+    "peclet_factor_study",
 ]
 
 #: contacts with a smaller Pe are solved at rest (axisymmetric): the conductance changes by
 #: ``2 Pe/π``, far below the mesh error
 PECLET_AT_REST = 1e-9
-#: format tag of the provisional state files (checked on load)
-PROVISIONAL_FORMAT = "mdrflash-state-provisional-1"
-_ARRAYS = ("profile", "w", "f", "contact", "p", "T", "tau", "contact_part")
-
-
-def _material_dict(material) -> dict:
-    from dataclasses import asdict
-
-    return {k: v for k, v in asdict(material).items()}
-
-
-def save_provisional_state(state, path) -> Path:
-    """Write a state (attributes as :class:`mdrflash.conduction.ProvisionalState`) to ``.npz``.
-
-    Provisional stand-in for ``mdrflash slide --save``; read back by :func:`load_state`.
-
-    Parameters
-    ----------
-    state : object
-        The state.
-    path : str or Path
-        Output file (``.npz``).
-
-    Returns
-    -------
-    Path
-    """
-    import mdrflash
-
-    path = Path(path)
-    arrays = {}
-    for name in _ARRAYS:
-        v = getattr(state, name, None)
-        if v is not None:
-            arrays[name] = np.asarray(v)
-    meta = {"format": PROVISIONAL_FORMAT, "version": mdrflash.__version__,
-            "dx": state.dx, "velocity": state.velocity, "scheme": state.scheme,
-            "power": state.power, "isothermal": bool(state.isothermal),
-            "material": _material_dict(state.material), "normal_force": state.normal_force,
-            "indentation": state.indentation, "inputs": dict(state.inputs),
-            "provenance": provenance({"kind": "provisional chain state"})}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as fh:
-        np.savez(fh, meta=np.array(json.dumps(meta, default=float)), **arrays)
-    return path
+#: two contacts' extents overlap when they share more than this fraction of dx
+OVERLAP_TOL = 1e-9
+#: two heat profiles are the same when their edges and values agree to this relative tolerance
+SAME_HEAT_RTOL = 1e-9
+#: the options of :func:`fem_reference.solve.interface_heat` among those of :func:`solve.disk`
+_INTERFACE_OPTIONS = ("refine", "base_cells", "outer_radius", "solver")
 
 
 def load_state(path):
-    """Read a saved chain state.
-
-    Uses ``mdrflash.load_state`` when the installed mdrflash provides it; otherwise reads a
-    provisional file of :func:`save_provisional_state` (checked: format tag and the mdrflash
-    version that wrote it).
+    """Read a saved chain state: :func:`mdrflash.load_state` (a :class:`mdrflash.SlideResult`).
 
     Raises
     ------
-    ValueError
-        Missing or unreadable file, another format or version.
+    mdrflash.ParameterError
+        (a ``ValueError``) for a missing or unreadable file, another format or a file written
+        by another mdrflash version; ``fem-reference state`` turns it into exit 2 and one line.
     """
-    import mdrflash
+    from mdrflash import load_state as _load
 
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"state file not found: {str(path)!r}")
-    loader = getattr(mdrflash, "load_state", None)
-    if loader is not None:
-        return loader(path)
-    from mdrflash.conduction import ProvisionalState
-
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            arrays = {k: data[k] for k in data.files if k != "meta"}
-    except (OSError, ValueError, KeyError) as exc:
-        raise ValueError(f"not a mdrflash state file: {str(path)!r} ({exc})") from None
-    if meta.get("format") != PROVISIONAL_FORMAT:
-        raise ValueError(f"state file {str(path)!r} has format {meta.get('format')!r}, expected {PROVISIONAL_FORMAT!r}")
-    if meta.get("version") != mdrflash.__version__:
-        raise ValueError(f"state file {str(path)!r} was written by mdrflash {meta.get('version')!r}; "
-                         f"this is {mdrflash.__version__!r}: re-create it")
-    return ProvisionalState(
-        profile=arrays["profile"], dx=float(meta["dx"]), velocity=float(meta["velocity"]),
-        scheme=meta["scheme"], power=meta["power"], isothermal=bool(meta["isothermal"]),
-        material=mdrflash.Material(**meta["material"]), w=arrays["w"], f=arrays["f"],
-        contact=arrays["contact"].astype(bool), p=arrays["p"], T=arrays.get("T"), tau=arrays["tau"],
-        contact_part=arrays.get("contact_part"), normal_force=float(meta["normal_force"]),
-        indentation=float(meta["indentation"]), inputs=dict(meta["inputs"]))
+    return _load(path)
 
 
 def parse_contacts(spec: str) -> tuple[str, int | None]:
-    """``"all"`` or ``"hottest:N"`` (``N >= 1``) -> ``("all", None)`` / ``("hottest", N)``."""
+    """``"all"`` or ``"hottest:N"`` (``N >= 1``) -> ``("all", None)`` / ``("hottest", N)``.
+
+    Raises :class:`mdrflash.ParameterError` (a ``ValueError``) otherwise."""
+    from mdrflash.errors import ParameterError
+
     if spec == "all":
         return "all", None
     if isinstance(spec, str) and spec.startswith("hottest:"):
@@ -151,7 +126,7 @@ def parse_contacts(spec: str) -> tuple[str, int | None]:
             n = 0
         if n >= 1:
             return "hottest", n
-    raise ValueError(f"contacts must be 'all' or 'hottest:N' with N >= 1, got {spec!r}")
+    raise ParameterError(f"contacts must be 'all' or 'hottest:N' with N >= 1, got {spec!r}")
 
 
 def contact_fem(contact, peclet: float, conductivity: float, **options):
@@ -172,96 +147,384 @@ def contact_fem(contact, peclet: float, conductivity: float, **options):
                       conductivity=conductivity, **options)
 
 
-def _disk_dict(mean, mx, **extra):
-    return {"mean_dT": float(mean), "max_dT": float(mx), **extra}
+def _fem_model(material) -> str:
+    if material.partition == "parallel":
+        return (f"two bodies, heat generated at the interface (interface_heat): elastomer "
+                f"lambda = {material.lambda_elastomer:g} W/(m K) streaming at Pe, counter body "
+                f"lambda = {material.lambda_rigid:g} W/(m K) at rest")
+    if material.lambda_elastomer is not None and math.isfinite(material.lambda_rigid):
+        return (f"single half-space of lambda* = {material.lambda_star:g} W/(m K) streaming at Pe "
+                "(series law: the harmonic mean of the two bodies; no 3D analogue for heat "
+                "generated at the interface)")
+    return f"single half-space of lambda* = {material.lambda_star:g} W/(m K) streaming at Pe"
 
 
-def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu_dir=None, **fem_options) -> dict:
+class _FEM:
+    """The FEM solves of one cross-check, cached by (heat, radius, Pe)."""
+
+    def __init__(self, material, options):
+        self.material = material
+        self.options = dict(options)
+        self.parallel = material.partition == "parallel"
+        self.lam = float(material.lambda_star)
+        self._cache = {}
+
+    def solve(self, contact, pe, rest_mesh_of=None):
+        """The FEM at ``pe``; with ``rest_mesh_of = Pe'``: at rest on the 3D mesh of the solve at ``Pe'``."""
+        h = contact.heat
+        key = (h.edges.tobytes(), h.values.tobytes(), float(contact.half_width), float(pe), rest_mesh_of)
+        if key not in self._cache:
+            if self.parallel:
+                opts = {k: v for k, v in self.options.items() if k in _INTERFACE_OPTIONS}
+                self._cache[key] = solve.interface_heat(self.material.lambda_elastomer, self.material.lambda_rigid,
+                                                        contact.heat, peclet=pe, radius=contact.half_width, **opts)
+            elif rest_mesh_of is not None:
+                self._cache[key] = contact_fem(contact, 0.0, self.lam, method="3d",
+                                               mu_first=solve.boundary_layer_first_step(rest_mesh_of),
+                                               **self.options)
+            else:
+                self._cache[key] = contact_fem(contact, pe, self.lam, **self.options)
+        return self._cache[key]
+
+    def entry(self, contact, pe):
+        """``(fem, fem_corrected, result)`` dicts of one contact's heat at ``pe`` (None beyond the FEM's range)."""
+        if pe > solve.PECLET_MAX:
+            return None, None, None
+        pe_eff = pe if pe >= PECLET_AT_REST else 0.0
+        r = self.solve(contact, pe_eff)
+        fem = {"mean_dT": float(r.mean_temperature), "max_dT": float(r.max_temperature), "method": r.method,
+               "dofs": int(r.dofs), "seconds": float(r.seconds), "heat_flow": float(r.heat_flow)}
+        if self.parallel:
+            fem["heat_flow_elastomer"] = float(r.heat_flow_1)
+        corrected = None
+        if r.method == "3d" and not self.parallel:
+            # the same mesh at rest: its error against the exact rest temperatures T3 is shared by every Pe
+            r0 = self.solve(contact, 0.0, rest_mesh_of=pe_eff)
+            rest = contact.heat.scaled(1.0 / (2.0 * self.lam))
+            t3_mean, t3_max = rest.disk_mean(), rest.disk_max()
+            corrected = {"mean_dT": float(r.mean_temperature * t3_mean / r0.mean_temperature),
+                         "max_dT": float(r.max_temperature * t3_max / r0.max_temperature),
+                         "rest_mean_error": float(r0.mean_temperature / t3_mean - 1),
+                         "rest_max_error": float(r0.max_temperature / t3_max - 1)}
+        return fem, corrected, r
+
+
+def _overlap(a, b, length):
+    """Length [m] shared by the extents of contacts ``a`` and ``b`` on a ring of ``length``."""
+    best = 0.0
+    for shift in (-length, 0.0, length):
+        best = max(best, min(a.stop, b.stop + shift) - max(a.start, b.start + shift))
+    return best
+
+
+def match_contacts(reference, other, length: float, dx: float) -> list:
+    """Match the contacts of another chain to the reference contacts by overlap of their extents.
+
+    Parameters
+    ----------
+    reference, other : sequence of mdrflash.conduction.Contact
+        The state's contacts and those of the re-solved chain.
+    length : float
+        Ring length ``n dx`` [m].
+    dx : float
+        Site spacing [m] (overlaps shorter than ``OVERLAP_TOL dx`` do not count).
+
+    Returns
+    -------
+    list of dict
+        Per reference contact: ``kind`` (``"same"``, ``"changed"``, ``"split"``, ``"merged"`` or
+        ``"vanished"``, module docstring), ``parts`` (indices into ``other`` with an overlap,
+        largest overlap first) and ``overlaps`` [m].
+    """
+    tol = OVERLAP_TOL * dx
+    M = np.array([[_overlap(r, o, length) for o in other] for r in reference]).reshape(len(reference), len(other))
+    hits = M > tol
+    out = []
+    for i, ref in enumerate(reference):
+        js = np.nonzero(hits[i])[0]
+        js = js[np.argsort(-M[i, js], kind="stable")]
+        if js.size == 0:
+            kind = "vanished"
+        elif js.size > 1:
+            kind = "split"
+        elif np.count_nonzero(hits[:, js[0]]) > 1:
+            kind = "merged"
+        else:
+            o = other[js[0]]
+            same = abs(o.start - ref.start) % length <= tol or abs(abs(o.start - ref.start) - length) <= tol
+            kind = "same" if same and abs((o.stop - o.start) - (ref.stop - ref.start)) <= tol else "changed"
+        out.append({"kind": kind, "parts": [int(j) for j in js], "overlaps": [float(M[i, j]) for j in js]})
+    return out
+
+
+def _same_heat(a, b) -> bool:
+    ha, hb = a.heat, b.heat
+    if ha.edges.size != hb.edges.size:
+        return False
+    scale = max(float(np.max(np.abs(ha.values))), 1e-300)
+    return (np.allclose(ha.edges, hb.edges, rtol=SAME_HEAT_RTOL, atol=SAME_HEAT_RTOL * ha.radius)
+            and np.allclose(ha.values, hb.values, rtol=SAME_HEAT_RTOL, atol=SAME_HEAT_RTOL * scale))
+
+
+def _chain(state, conductance: str, kappa: float) -> dict:
+    """The state's chain with ``conductance`` at diffusivity ``kappa``: the state itself or a re-solve."""
+    from mdrflash import ConvergenceError, ParameterError, slide, usable
+
+    own = getattr(state, "conductance", "winkler")
+    if own == conductance and (conductance == "winkler" or state.material.diffusivity == kappa):
+        # the state itself: its numbers are reported whatever its status (recorded in ``chains``)
+        return {"result": state, "source": "state", "converged": bool(getattr(state, "converged", True)),
+                "usable": True, "seconds": 0.0}
+    if getattr(state, "profile", None) is None or not getattr(state, "inputs", None):
+        return {"result": None, "source": "re-solve", "converged": False, "usable": False, "seconds": 0.0,
+                "error": "the state carries no profile/inputs to re-solve it"}
+    t0 = time.perf_counter()
+    inputs = {**state.inputs, "conductance": conductance, "strict": False}
+    try:
+        res = slide(state.profile, state.dx, state.material.with_(diffusivity=kappa), **inputs)
+    except (ParameterError, ConvergenceError) as exc:
+        return {"result": None, "source": "re-solve", "converged": False, "usable": False,
+                "seconds": time.perf_counter() - t0, "error": str(exc)}
+    # a re-solve reports temperatures only when it converged or returned a (thermal) force-jump state
+    # within USABLE_FORCE_RTOL of its target force (mdrflash.usable: a real steady state at a nearby
+    # force, flagged with its status); a failed one reports none
+    return {"result": res, "source": "re-solve", "converged": bool(res.converged),
+            "usable": bool(usable(res.status, res.force_residual)), "seconds": time.perf_counter() - t0}
+
+
+def _chain_record(ch: dict, heat) -> dict:
+    res = ch["result"]
+    rec = {"source": ch["source"], "converged": ch["converged"], "usable": ch["usable"], "seconds": ch["seconds"]}
+    if res is not None:
+        rec.update(status=res.status.label, status_message=res.status_message, iterations=int(res.iterations),
+                   dT_flash=None if res.dT_flash is None or not math.isfinite(res.dT_flash) else float(res.dT_flash),
+                   normal_force=float(res.normal_force), mu=float(res.mu) if math.isfinite(res.mu) else None,
+                   force_residual=None if res.force_residual is None or not math.isfinite(res.force_residual)
+                   else float(res.force_residual))
+    if "error" in ch:
+        rec["error"] = ch["error"]
+        rec["status"] = "error"
+    if heat is not None:
+        rec.update(n_contacts=len(heat.contacts), heat_outside_contacts_fraction=heat.heat_outside_contacts_fraction,
+                   total_heat=heat.total_heat)
+    return rec
+
+
+def _factor(res, contact):
+    """Mean and spread of the re-solved ``peclet_factor`` over the contact's sites (1 for Winkler)."""
+    g = getattr(res, "peclet_factor", None)
+    if g is None:
+        return 1.0, 0.0
+    vals = np.asarray(g, dtype=float)[contact.sites]
+    return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
+
+
+def _part(contact, res, v0, kappa):
+    from mdrflash import conduction
+
+    w = contact.winkler_disk()
+    g, spread = _factor(res, contact)
+    pe = contact.peclet(v0, kappa)
+    h = contact.heat
+    absolute = float(2.0 * np.sum(np.abs(h.values) * np.diff(h.edges)))
+    out = {"centre": contact.centre, "half_width": contact.half_width, "peclet": pe, "heat_flow": contact.heat_flow,
+           "sites": int(contact.sites.size), "factor": g, "factor_spread": spread,
+           "heat_net_over_abs": h.line_integral() / absolute if absolute > 0 else float("nan"),
+           "mean_dT": float(w["mean_dT"]), "max_dT": float(w["max_dT"])}
+    if getattr(res, "conductance", "winkler") == "peclet" and pe <= conduction.PECLET_MAX and not contact.full_ring:
+        # the shape-aware factor of the contact's signed heat: the chain's own factor differs from it
+        # where the kernel falls back to the distribution of |q1| (signed heat that nearly cancels)
+        out["signed_factor"] = float(conduction.peclet_conductance_factor(pe, profile=h))
+    return out
+
+
+def _ratios(fem, corrected, mean, mx):
+    if fem is None:
+        return None
+    ref = corrected if corrected is not None else fem
+    return {"mean": ref["mean_dT"] / mean if mean else None, "max": ref["max_dT"] / mx if mx else None,
+            "corrected": corrected is not None}
+
+
+def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat_fem):
+    """The disk temperatures of one chain at one of the state's contacts (module docstring)."""
+    if not ch["usable"]:
+        why = ch.get("error") or ch["result"].status_message
+        return {"converged": False, "status": "error" if "error" in ch else ch["result"].status.label,
+                "status_message": why, "mean_dT": None, "max_dT": None}
+    res = ch["result"]
+    if ch["source"] == "state":
+        other, kind, parts = ct, "self", []
+    else:
+        kind = match["kind"]
+        if kind == "vanished":
+            return {"converged": True, "match": "vanished", "mean_dT": None, "max_dT": None,
+                    "note": "no contact of this chain overlaps the state's contact"}
+        other = heat.contacts[match["parts"][0]]
+        parts = [dict(_part(heat.contacts[j], res, v0, kappa), overlap=ov)
+                 for j, ov in zip(match["parts"], match["overlaps"])]
+    p = _part(other, res, v0, kappa)
+    entry = {"converged": ch["converged"], "match": kind, "mean_dT": p["mean_dT"], "max_dT": p["max_dT"]}
+    if not ch["converged"]:
+        entry["status"] = res.status.label  # a usable jump state (or the state's own status)
+    if getattr(res, "conductance", "winkler") == "peclet":
+        entry.update(factor=p["factor"], factor_spread=p["factor_spread"], signed_factor=p.get("signed_factor"))
+    entry["heat_net_over_abs"] = p["heat_net_over_abs"]
+    entry.update(centre=p["centre"], half_width=p["half_width"], peclet=p["peclet"], heat_flow=p["heat_flow"],
+                 sites=p["sites"])
+    if kind in ("split", "merged"):
+        entry["parts"] = parts
+    same = other is ct or _same_heat(other, ct)
+    entry["same_heat"] = bool(same)
+    if same:
+        fem, corrected = state_fem
+    elif own_heat_fem:
+        fem, corrected, _ = fem_solver.entry(other, p["peclet"])
+        if fem is not None:
+            fem["heat"] = "own contact"
+    else:
+        fem = corrected = None
+    entry["fem"] = fem
+    entry["fem_corrected"] = corrected
+    if fem is None and p["peclet"] > solve.PECLET_MAX:
+        entry["fem_skipped"] = f"Pe = {p['peclet']:.4g} exceeds the FEM's PECLET_MAX = {solve.PECLET_MAX:g}"
+    entry["fem_over_chain"] = _ratios(fem, corrected, p["mean_dT"], p["max_dT"])
+    return entry
+
+
+def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu_dir=None, *,
+                     own_heat_fem: bool = True, **fem_options) -> dict:
     """FEM, Winkler and Péclet-aware disk temperatures of a state's contacts (PHYSICS.md §9).
 
     Parameters
     ----------
-    state : object
-        A chain state (:func:`load_state` or :func:`mdrflash.conduction.provisional_state`).
+    state : mdrflash.SlideResult
+        A chain state: :func:`load_state` of a saved file or a :func:`mdrflash.slide` result
+        (one realisation, with temperatures: a finite ``lambda_star``).
     diffusivity : float
         Elastomer thermal diffusivity κ [m²/s], finite and > 0.
     contacts : str
         ``"hottest:N"`` (the N contacts with the largest chain temperature rise) or ``"all"``.
     vtu_dir : str or Path, optional
-        Write each contact's FEM field to ``<vtu_dir>/contact_<k>.vtu``.
+        Write each chosen contact's FEM field (the state's heat) to ``<vtu_dir>/contact_<k>.vtu``.
+    own_heat_fem : bool
+        Also solve the FEM of a re-solved chain's own contact heat where it differs from the
+        state's (default True; False leaves ``fem`` of that chain's entry None).
     **fem_options
-        Passed to :func:`fem_reference.solve.disk`.
+        Passed to :func:`fem_reference.solve.disk` (``refine``, ``base_cells``, ...).
 
     Returns
     -------
     dict
-        ``{"contacts": [...], "heat_outside_contacts_fraction", "total_heat", "contact_heat",
-        "diffusivity", "conductivity", "velocity", ...provenance}``; per contact ``index,
-        centre, half_width, peclet, heat_flow, trailing_heat, heat_asymmetry, fem, winkler,
-        peclet_aware, factors`` (``fem`` is None with ``fem_skipped`` when Pe exceeds
-        ``PECLET_MAX``); in 3D also ``fem_corrected``: the FEM times ``T3/FEM(0)`` of the same
-        mesh at rest (removes the mesh error shared with Pe = 0, large for the maximum when it
-        sits on a cusp of ``T3``), with that rest error.
+        ``{"contacts": [...], "chains", "heat_outside_contacts_fraction", "total_heat",
+        "contact_heat", "n_contacts", "diffusivity", "conductivity", "velocity", "scheme",
+        "fem_model", "matching", "files", ...provenance}``; per contact ``index, centre,
+        half_width, peclet, heat_flow, trailing_heat, heat_asymmetry, temperature_asymmetry,
+        sites, chain_max_dT, full_ring, fem, fem_corrected, winkler, peclet_aware,
+        peclet_fixed_heat, factors`` (module docstring). ``fem`` is None with ``fem_skipped``
+        when Pe exceeds ``solve.PECLET_MAX``; ``fem_corrected`` (3D single body) is the FEM
+        times ``T3/FEM(0)`` of the same mesh at rest, which removes the mesh error shared with
+        Pe = 0 (large for the maximum on a cusp of ``T3``).
+
+    Raises
+    ------
+    mdrflash.ParameterError
+        (a ``ValueError``) Bad ``diffusivity`` or ``contacts``, a state without contact or
+        without temperatures.
     """
-    from mdrflash import conduction
+    from mdrflash import ParameterError, conduction
 
     start = time.perf_counter()
     try:
         kappa = float(diffusivity)
     except (TypeError, ValueError):
-        raise ValueError(f"diffusivity must be a finite number > 0 [m^2/s], got {diffusivity!r}") from None
+        raise ParameterError(f"diffusivity must be a finite number > 0 [m^2/s], got {diffusivity!r}") from None
     if not (math.isfinite(kappa) and kappa > 0):
-        raise ValueError(f"diffusivity must be a finite number > 0 [m^2/s], got {diffusivity!r}")
+        raise ParameterError(f"diffusivity must be a finite number > 0 [m^2/s], got {diffusivity!r}")
     mode, number = parse_contacts(contacts)
+    mat = state.material
+    if mat is None or mat.lambda_star is None or not math.isfinite(mat.lambda_star):
+        raise ParameterError("the state has no finite conductivity (lambda_star): no temperatures to compare")
+    if state.T is None:
+        raise ParameterError("the state has no temperatures (solved without a conductivity)")
     heat = conduction.chain_contacts(state)  # raises when there is no contact
     chosen = heat.contacts if mode == "all" else heat.hottest(number)
-    lam = float(state.material.lambda_star)
     v0 = float(state.velocity)
-    rows = []
-    files = []
+    length = float(np.asarray(state.p).size * state.dx)
+    fem_solver = _FEM(mat, fem_options)
+    chains, chain_heat, matches, records = {}, {}, {}, {}
+    for name in ("winkler", "peclet"):
+        ch = _chain(state, name, kappa)
+        chains[name] = ch
+        h = None
+        if ch["usable"]:
+            try:
+                h = heat if ch["source"] == "state" else conduction.chain_contacts(ch["result"])
+            except ParameterError as exc:
+                ch.update(usable=False, error=f"the re-solved chain: {exc}")
+        chain_heat[name] = h
+        if h is not None and ch["source"] != "state":
+            matches[name] = match_contacts(heat.contacts, h.contacts, length, float(state.dx))
+        records[name] = _chain_record(ch, h)
+    rows, files = [], []
     for k, ct in enumerate(chosen):
+        idx = heat.contacts.index(ct)
         pe = ct.peclet(v0, kappa)
-        row = {"index": heat.contacts.index(ct), "centre": ct.centre, "half_width": ct.half_width,
-               "peclet": pe, "heat_flow": ct.heat_flow, "trailing_heat": ct.trailing_heat,
-               "heat_asymmetry": ct.heat_asymmetry, "temperature_asymmetry": ct.temperature_asymmetry,
-               "sites": int(ct.sites.size), "chain_max_dT": ct.chain_max_dT, "full_ring": ct.full_ring}
+        row = {"index": idx, "centre": ct.centre, "half_width": ct.half_width, "peclet": pe,
+               "heat_flow": ct.heat_flow, "trailing_heat": ct.trailing_heat, "heat_asymmetry": ct.heat_asymmetry,
+               "temperature_asymmetry": ct.temperature_asymmetry, "sites": int(ct.sites.size),
+               "chain_max_dT": ct.chain_max_dT, "full_ring": ct.full_ring}
+        fem, corrected, result = fem_solver.entry(ct, pe)
+        if fem is not None:
+            fem["heat"] = "state's contact"
+        else:
+            row["fem_skipped"] = f"Pe = {pe:.4g} exceeds the FEM's PECLET_MAX = {solve.PECLET_MAX:g}"
+        row["fem"] = fem
+        row["fem_corrected"] = corrected
+        for name, key in (("winkler", "winkler"), ("peclet", "peclet_aware")):
+            m = matches.get(name, [None] * len(heat.contacts))[idx]
+            row[key] = _chain_entry(ct, chains[name], chain_heat[name], m, fem_solver, (fem, corrected), v0,
+                                    kappa, own_heat_fem)
         w = ct.winkler_disk()
-        row["winkler"] = _disk_dict(w["mean_dT"], w["max_dT"])
         if pe <= conduction.PECLET_MAX:
             g = float(conduction.peclet_conductance_factor(pe, profile=ct.heat))
-            row["peclet_aware"] = _disk_dict(w["mean_dT"] / g, w["max_dT"] / g, factor=g,
-                                             method=conduction.PECLET_AWARE_METHOD)
+            row["peclet_fixed_heat"] = {
+                "mean_dT": float(w["mean_dT"] / g), "max_dT": float(w["max_dT"] / g), "factor": g,
+                "method": "estimate, no re-solve: the state's T3 over the shape-aware factor of the state's own "
+                          "heat, g = peclet_conductance_factor(Pe, profile=contact.heat)"}
             row["factors"] = {"shape_aware_mean": g,
                               "uniform_flux_mean": float(conduction.peclet_conductance_factor(pe)),
                               "g_iso": float(conduction.disk_conductance_ratio(pe))}
         else:
-            row["peclet_aware"] = None
-        if pe <= solve.PECLET_MAX:
-            r = contact_fem(ct, pe if pe >= PECLET_AT_REST else 0.0, lam, **fem_options)
-            row["fem"] = _disk_dict(r.mean_temperature, r.max_temperature, method=r.method, dofs=r.dofs,
-                                    seconds=r.seconds, heat_flow=r.heat_flow)
-            if r.method == "3d":  # the same mesh at rest: its error against T3 is shared by every Pe
-                r0 = contact_fem(ct, 0.0, lam, method="3d", mu_first=solve.boundary_layer_first_step(pe),
-                                 **fem_options)
-                row["fem_corrected"] = _disk_dict(r.mean_temperature * w["mean_dT"] / r0.mean_temperature,
-                                                  r.max_temperature * w["max_dT"] / r0.max_temperature,
-                                                  rest_mean_error=r0.mean_temperature / w["mean_dT"] - 1,
-                                                  rest_max_error=r0.max_temperature / w["max_dT"] - 1)
-            if vtu_dir is not None:
-                from fem_reference.export import write_vtu
+            row["peclet_fixed_heat"] = None
+        if vtu_dir is not None and result is not None:
+            from fem_reference.export import write_vtu
 
-                files.append(str(write_vtu(r, Path(vtu_dir) / f"contact_{k}.vtu", mirror=r.method == "3d")))
-        else:
-            row["fem"] = None
-            row["fem_skipped"] = f"Pe = {pe:.4g} exceeds the FEM's PECLET_MAX = {solve.PECLET_MAX:g}"
+            files.append(str(write_vtu(result, Path(vtu_dir) / f"contact_{k}.vtu", mirror=result.method == "3d")))
         rows.append(row)
-    params = {"diffusivity": kappa, "contacts": contacts, "fem_options": {k: v for k, v in fem_options.items()}}
-    out = {"contacts": rows, "heat_outside_contacts_fraction": heat.heat_outside_contacts_fraction,
+    state_prov = getattr(state, "provenance", None) or {}
+    params = {"diffusivity": kappa, "contacts": contacts, "own_heat_fem": own_heat_fem,
+              "fem_options": dict(fem_options),
+              "state": {"n": int(np.asarray(state.p).size), "dx": float(state.dx), "velocity": v0,
+                        "scheme": heat.scheme, "power": getattr(state, "power", None),
+                        "conductance": getattr(state, "conductance", "winkler"),
+                        "isothermal": bool(getattr(state, "isothermal", False)),
+                        "material": mat.to_dict(), "inputs": dict(getattr(state, "inputs", {}) or {}),
+                        "written_by": {k: state_prov.get(k) for k in ("version", "git_commit", "created")
+                                       if k in state_prov}}}
+    out = {"contacts": rows, "chains": {"winkler": records["winkler"], "peclet_aware": records["peclet"]},
+           "heat_outside_contacts_fraction": heat.heat_outside_contacts_fraction,
            "total_heat": heat.total_heat, "contact_heat": heat.contact_heat, "n_contacts": len(heat.contacts),
-           "diffusivity": kappa, "conductivity": lam, "velocity": v0, "scheme": heat.scheme,
+           "diffusivity": kappa, "conductivity": float(mat.lambda_star), "velocity": v0, "scheme": heat.scheme,
+           "fem_model": _fem_model(mat),
+           "matching": "a re-solved contact matches a state's contact when their extents overlap on the ring; "
+                       "numbers from the largest overlap (match: self/same/changed/split/merged/vanished)",
+           "outside_contacts": "heat of free sites (trailing_heat) is released on the free surface behind a "
+                               "contact and is not put on any disk",
            "files": files, **provenance(params)}
     out["seconds"] = time.perf_counter() - start
-    out["timings"] = {"total": out["seconds"]}
+    out["timings"] = {"total": out["seconds"], "winkler_chain": records["winkler"]["seconds"],
+                      "peclet_chain": records["peclet"]["seconds"]}
     return out
 
 

@@ -13,6 +13,7 @@ Subcommands::
     fem-reference two-body --lambda1 L1 --lambda2 L2 [--refine K] [--json] [--vtu PATH] [--png PATH]
     fem-reference crosscheck [--refine K] [--no-locate] [--json] [--png PATH]
     fem-reference state STATE.npz --diffusivity KAPPA [--contacts hottest:N|all] [--vtu DIR] [--json]
+                  [--refine K] [--base-cells N]
     fem-reference conductance-table [--base-cells N] [--json]
 
 ``state`` runs the FEM on the contacts of a saved chain state (PHYSICS.md §9, physical
@@ -92,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--diffusivity", type=_float, required=True, help="elastomer thermal diffusivity kappa [m^2/s]")
     s.add_argument("--contacts", default="hottest:3", help="'hottest:N' (default hottest:3) or 'all'")
     s.add_argument("--refine", type=_nonneg_int, default=0, help="refinement level K of the FEM meshes")
+    s.add_argument("--base-cells", type=_nonneg_int, default=None,
+                   help="cells per quarter turn of the FEM meshes at K = 0 (default: the default meshes)")
     s.add_argument("--vtu", metavar="DIR", help="write each contact's field to DIR/contact_<k>.vtu")
     s.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -119,10 +122,16 @@ def _run(args) -> dict:
         if not (args.diffusivity > 0 and args.diffusivity < float("inf")):
             raise ValueError(f"diffusivity must be a finite number > 0 [m^2/s], got {args.diffusivity!r}")
         try:
-            state = load_state(args.state)
+            state = load_state(args.state)  # mdrflash.load_state: ParameterError (a ValueError) -> exit 2
         except (OSError, KeyError) as exc:
             raise ValueError(f"cannot read state file {args.state!r}: {exc}") from None
-        return state_crosscheck(state, args.diffusivity, contacts=args.contacts, vtu_dir=args.vtu, refine=args.refine)
+        out = state_crosscheck(state, args.diffusivity, contacts=args.contacts, vtu_dir=args.vtu,
+                               refine=args.refine, base_cells=args.base_cells or None)
+        for name, rec in out["chains"].items():
+            if not rec["usable"]:
+                why = rec.get("error") or rec.get("status_message")
+                sys.stderr.write(f"fem-reference: warning: the {name} chain reports no temperatures: {why}\n")
+        return out
     if args.command == "conductance-table":
         from fem_reference.crosscheck import conductance_table
 
@@ -164,12 +173,20 @@ def _run(args) -> dict:
 def _print_human(out: dict) -> None:
     if "contacts" in out:
         print(f"heat outside contacts: {out['heat_outside_contacts_fraction']:.4g} of {out['total_heat']:.4g} W")
-        print(f"{'centre um':>10} {'a um':>7} {'Pe':>8} {'Q W':>10} {'FEM mean/max K':>20} {'Winkler mean/max K':>20} {'Peclet mean/max K':>20}")
+        for name, rec in out["chains"].items():
+            print(f"{name} chain: {rec['source']}, {rec.get('status_message', rec.get('error', rec.get('status')))}")
+        print(f"{'centre um':>10} {'a um':>7} {'Pe':>8} {'Q W':>10} {'FEM mean/max K':>20} {'Winkler mean/max K':>20} "
+              f"{'Peclet mean/max K':>20} {'g':>6} {'match':>8}")
+
+        def pair(d):
+            return "-" if d is None or d.get("mean_dT") is None else f"{d['mean_dT']:.4g}/{d['max_dT']:.4g}"
+
         for c in out["contacts"]:
-            def pair(d):
-                return "-" if d is None else f"{d['mean_dT']:.4g}/{d['max_dT']:.4g}"
+            p = c["peclet_aware"]
+            g = f"{p['factor']:.3g}" if p.get("factor") is not None else "-"
             print(f"{c['centre'] * 1e6:10.2f} {c['half_width'] * 1e6:7.2f} {c['peclet']:8.3g} {c['heat_flow']:10.3e} "
-                  f"{pair(c['fem']):>20} {pair(c['winkler']):>20} {pair(c['peclet_aware']):>20}")
+                  f"{pair(c['fem_corrected'] or c['fem']):>20} {pair(c['winkler']):>20} {pair(p):>20} {g:>6} "
+                  f"{p.get('match', 'failed'):>8}")
         return
     if "rows" in out and "pe0" in out:
         for r in out["rows"]:

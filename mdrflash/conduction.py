@@ -58,8 +58,6 @@ __all__ = [
     "Contact",
     "ContactHeat",
     "chain_contacts",
-    "ProvisionalState",
-    "provisional_state",
     "disk_conductance_ratio",
     "CONDUCTANCE_TABLE",
     "conductance_ratio_interpolant",
@@ -68,7 +66,6 @@ __all__ = [
     "step_mean_temperature",
     "uniform_flux_mean_ratio",
     "peclet_conductance_factor",
-    "PECLET_AWARE_METHOD",
     "JAEGER_CONSTANT",
     "PECLET_MAX",
     "FACTOR_NODES_PER_DECADE",
@@ -442,10 +439,11 @@ def chain_contacts(state) -> ContactHeat:
 
     Parameters
     ----------
-    state : object
-        A saved state (``mdrflash.load_state``) or :class:`ProvisionalState`: needs ``dx``,
-        ``scheme``, ``material`` (``T0``, ``lambda_star``), ``contact``, ``p``, ``T`` (or None)
-        and, for ``scheme="continuum"``, ``contact_part``.
+    state : mdrflash.SlideResult
+        One realisation's state (:func:`mdrflash.slide` or :func:`mdrflash.load_state`), or
+        any object with its attributes ``dx``, ``scheme``, ``material`` (``T0``,
+        ``lambda_star``), ``contact``, ``p``, ``T`` (or None) and, for ``scheme="continuum"``,
+        ``contact_part``.
 
     Returns
     -------
@@ -502,99 +500,6 @@ def chain_contacts(state) -> ContactHeat:
     return ContactHeat(contacts=contacts, total_heat=total, contact_heat=contact_heat,
                        heat_outside_contacts_fraction=float(frac),
                        scheme=getattr(state, "scheme", "paper"))
-
-
-# --------------------------------------------------------------------------------------------
-# the state interface (provisional builder)
-# --------------------------------------------------------------------------------------------
-
-@dataclass
-class ProvisionalState:
-    """The attributes of a saved chain state, built in memory from :func:`mdrflash.slide`.
-
-    Provisional stand-in for the object ``mdrflash.load_state(path)`` returns (same attribute
-    names); everything in this module only reads these attributes.
-
-    Attributes
-    ----------
-    profile : ndarray
-        Rigid heights ``z`` [m], shape (n,).
-    dx, velocity : float
-        Site spacing [m], sliding velocity ``v0`` [m/s].
-    scheme, power : str
-        ``"paper"``/``"continuum"``; ``"paper"``/``"dissipated"``.
-    isothermal : bool
-        Viscosity fixed at η0 (temperatures still evaluated).
-    material : Material
-    w, f, p, T, tau : ndarray
-        Deflection [m], site force [N], site power [W], temperature [K] (or None), relaxation
-        time [s].
-    contact : ndarray of bool
-        Contact at the site's vertex.
-    contact_part : ndarray or None
-        ``(n, 2)`` contact part of each segment (continuum scheme), None for the paper scheme.
-    normal_force, indentation : float
-        Achieved ``Σ f`` [N], rigid shift ``z0`` [m].
-    inputs : dict
-        Keyword arguments that re-create the solve: ``slide(profile, dx, material, **inputs)``.
-    """
-
-    profile: np.ndarray = field(repr=False)
-    dx: float
-    velocity: float
-    scheme: str
-    power: str
-    isothermal: bool
-    material: object
-    w: np.ndarray = field(repr=False)
-    f: np.ndarray = field(repr=False)
-    contact: np.ndarray = field(repr=False)
-    p: np.ndarray = field(repr=False)
-    T: np.ndarray | None = field(repr=False)
-    tau: np.ndarray = field(repr=False)
-    contact_part: np.ndarray | None = field(repr=False)
-    normal_force: float
-    indentation: float
-    inputs: dict
-
-
-def provisional_state(profile, dx, material, **inputs) -> ProvisionalState:
-    """Solve ``slide(profile, dx, material, **inputs)`` and return its state attributes.
-
-    Provisional (until ``mdrflash slide --save`` / ``mdrflash.load_state`` exist): the same
-    attributes as a saved state, for :func:`chain_contacts` and ``fem_reference``.
-
-    Parameters
-    ----------
-    profile : array_like, shape (n,)
-        One realisation [m].
-    dx : float
-        Site spacing [m].
-    material : Material
-        Needs a finite ``lambda_star`` (temperatures).
-    **inputs
-        Keyword arguments of :func:`mdrflash.slide` (``velocity``/``vbar``,
-        ``normal_force``/``Fbar``/``indentation``, ``isothermal``, ``power``, ...).
-
-    Returns
-    -------
-    ProvisionalState
-    """
-    from .solver import slide
-
-    z = np.asarray(profile, dtype=float)
-    if z.ndim != 1:
-        raise ParameterError(f"profile must be one realisation (1-D), got ndim={z.ndim}")
-    if not getattr(material, "thermal", False):
-        raise ParameterError("material needs a finite lambda_star (the heat study needs temperatures)")
-    res = slide(z, dx, material, **inputs)
-    return ProvisionalState(
-        profile=z.copy(), dx=float(dx), velocity=float(res.velocity),
-        scheme=str(inputs.get("scheme", "paper")), power=res.power_model,
-        isothermal=bool(res.isothermal), material=material, w=res.w, f=res.f,
-        contact=np.asarray(res.contact, dtype=bool), p=res.p, T=res.T, tau=res.tau,
-        contact_part=getattr(res, "contact_part", None), normal_force=float(res.normal_force),
-        indentation=float(res.indentation), inputs=dict(inputs))
 
 
 # --------------------------------------------------------------------------------------------
@@ -864,11 +769,6 @@ def interface_conductivity(lambda_elastomer, lambda_rigid, factor=1.0, partition
 # --------------------------------------------------------------------------------------------
 # the Péclet-aware chain's conductance factor
 # --------------------------------------------------------------------------------------------
-
-#: how ``fem_reference`` labels the Péclet-aware temperatures until ``slide(conductance="peclet")`` exists
-PECLET_AWARE_METHOD = ("fixed heat: T3/g(Pe), g = peclet_conductance_factor(Pe, profile=contact.heat) "
-                       "(shape-aware mean ratio); provisional until slide(..., conductance='peclet') exists")
-
 
 #: nodes of the shape-aware factor in Pe (16 per decade over [0.01, 100]); between them ln g is
 #: interpolated linearly in ln Pe (error <= 1e-3), below 0.01 linearly in Pe from g(0) = 1

@@ -189,7 +189,7 @@ def test_bad_step_profiles_raise(edges, values):
 @pytest.fixture(scope="module", params=[0.0, 0.7, 2.0])
 def state(request):
     z = m.self_affine_profile(512, DX, 1e-6, request.param, seed=3)
-    return C.provisional_state(z, DX, MAT, vbar=1.0, Fbar=5.0, isothermal=False)
+    return m.slide(z, DX, MAT, vbar=1.0, Fbar=5.0, isothermal=False)
 
 
 def test_heat_accounting_of_a_state(state):
@@ -218,12 +218,12 @@ def test_contact_pairs_carry_the_sites_heat_and_winkler_temperatures(state):
 
 def test_contacts_follow_a_rotation_of_the_ring():
     z = m.self_affine_profile(512, DX, 1e-6, 0.7, seed=5)
-    st = C.provisional_state(z, DX, MAT, vbar=1.0, Fbar=5.0)
+    st = m.slide(z, DX, MAT, vbar=1.0, Fbar=5.0)
     heat = C.chain_contacts(st)
     # rotate so that the hottest contact straddles the end of the ring
     hot = heat.hottest(1)[0]
     shift = int(round((512 * DX - hot.centre) / DX))
-    st2 = C.provisional_state(np.roll(z, shift), DX, MAT, vbar=1.0, Fbar=5.0)
+    st2 = m.slide(np.roll(z, shift), DX, MAT, vbar=1.0, Fbar=5.0)
     heat2 = C.chain_contacts(st2)
     assert len(heat2.contacts) == len(heat.contacts)
     assert heat2.total_heat == pytest.approx(heat.total_heat, rel=1e-9)
@@ -270,7 +270,7 @@ def test_continuum_contact_intervals_merge_across_segments_and_the_ring_end():
 
 def test_a_state_without_contact_raises():
     z = m.self_affine_profile(256, DX, 1e-6, 0.7, seed=1)
-    st = C.provisional_state(z, DX, MAT, vbar=1.0, Fbar=5.0)
+    st = m.slide(z, DX, MAT, vbar=1.0, Fbar=5.0)
     st.contact = np.zeros_like(st.contact)
     with pytest.raises(ParameterError, match="no contact"):
         C.chain_contacts(st)
@@ -396,7 +396,7 @@ def test_full_contact_is_one_ring_contact():
     from mdrflash.analytic import full_contact_min_force
 
     fn = 1.5 * full_contact_min_force(z, MAT.stiffness(DX), 50.0)
-    st = C.provisional_state(z, DX, MAT, vbar=50.0, normal_force=fn)
+    st = m.slide(z, DX, MAT, vbar=50.0, normal_force=fn)
     assert np.all(st.contact)
     heat = C.chain_contacts(st)
     assert len(heat.contacts) == 1 and heat.contacts[0].full_ring

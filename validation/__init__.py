@@ -58,4 +58,5 @@ SCRIPTS = (
     "check_thermal_friction",
     "check_collapse",
     "check_fem_winkler",
+    "check_fem_state",
 )

@@ -66,6 +66,7 @@ HEADLINE = (
     ("check_fem_winkler", "pe_1pct"),
     ("check_fem_winkler", "pe_5pct"),
     ("check_fem_winkler", "vbar_max_single_site"),
+    ("check_fem_state", "peclet_mean"),
     ("check_thermal_friction", "mu_drop_headline"),
     ("check_collapse", "collapse"),
     ("check_power_models", "residual_paper_mean"),

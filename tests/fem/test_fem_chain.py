@@ -1,8 +1,14 @@
 """The FEM on the contacts a chain state has (PHYSICS.md §9): exact radial loads, the Pe = 0 MDR
 check on real contacts, the moving disk against the exact mean, heat generated at the interface
-(the parallel partition), and the ``fem-reference state`` command."""
+(the parallel partition), the state cross-check with its Péclet-aware re-solve, and the
+``fem-reference state`` command on files written by ``mdrflash slide --save``."""
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -20,7 +26,7 @@ MAT = m.Material(1e6, 1e4, lambda_star=1e-6)
 def paper_state(hurst, n=512, seed=3, **kw):
     """The paper's set-up (G = 1e6 Pa, η0 = 1e4 Pa s, dx = 2 µm, h = 1 µm, λ* = 1e-6 W/(m K))."""
     z = m.self_affine_profile(n, DX, 1e-6, hurst, seed=seed)
-    return C.provisional_state(z, DX, MAT, **{"vbar": 1.0, "Fbar": 5.0, "isothermal": False, **kw})
+    return m.slide(z, DX, MAT, **{"vbar": 1.0, "Fbar": 5.0, "isothermal": False, **kw})
 
 
 # --------------------------------------------------------------------------- loads
@@ -142,40 +148,181 @@ def test_interface_heat_moving_elastomer_takes_more_heat():
 
 # --------------------------------------------------------------------------- state cross-check, CLI
 
+ROOT = Path(__file__).resolve().parents[2]
+#: coarse 3D meshes for the cross-check tests (the default mesh is exercised by the slow tests)
+COARSE = {"base_cells": 10}
 
-@pytest.fixture(scope="module")
-def state_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("state") / "state.npz"
-    chain.save_provisional_state(paper_state(0.7, n=256), path)
+
+def run_module(*argv):
+    """``python -m <argv>`` in a subprocess with this tree first on the path."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True, env=env, timeout=600,
+                          check=False)
+
+
+def save_with_cli(path, scheme="paper", n=256, extra=()):
+    """A state written by ``python -m mdrflash.cli slide ... --save`` (paper set-up, thermal)."""
+    zfile = path.with_suffix(".npy")
+    np.save(zfile, m.self_affine_profile(n, DX, 1e-6, 0.7, seed=3))
+    p = run_module("mdrflash.cli", "slide", "--profile", str(zfile), "--dx", str(DX), "--shear-modulus", "1e6",
+                   "--viscosity", "1e4", "--vbar", "1", "--Fbar", "5", "--lambda-star", "1e-6", "--scheme", scheme,
+                   *extra, "--save", str(path))
+    assert p.returncode == 0, p.stderr
     return path
 
 
-def test_state_crosscheck_keys_and_pe0_agreement(state_file):
-    st = chain.load_state(state_file)
-    out = chain.state_crosscheck(st, 1e300, contacts="hottest:2")  # κ -> ∞: Pe -> 0
-    assert {"contacts", "heat_outside_contacts_fraction", "version", "git_commit", "parameters"} <= set(out)
+@pytest.fixture(scope="module")
+def state_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("states")
+    return {scheme: save_with_cli(d / f"{scheme}.npz", scheme) for scheme in ("paper", "continuum")}
+
+
+def resolved(state, kappa):
+    """The Péclet-aware chain of a state, solved here independently of fem_reference."""
+    return m.slide(state.profile, state.dx, state.material.with_(diffusivity=kappa),
+                   **{**state.inputs, "conductance": "peclet"})
+
+
+@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+def test_state_cli_end_to_end_on_a_saved_state(state_files, tmp_path, scheme):
+    kappa = 1e-9  # Pe = v0 a/(2κ) = 0.4 .. 2 for the contacts of these states
+    p = run_module("fem_reference.cli", "state", str(state_files[scheme]), "--diffusivity", str(kappa),
+                   "--contacts", "hottest:2", "--json", "--vtu", str(tmp_path), "--base-cells", "10")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert {"version", "git_commit", "parameters", "timings", "contacts", "chains", "fem_model"} <= set(d)
+    assert d["parameters"]["state"]["scheme"] == scheme and d["scheme"] == scheme
+    assert d["chains"]["winkler"]["source"] == "state"
+    assert d["chains"]["peclet_aware"]["source"] == "re-solve" and d["chains"]["peclet_aware"]["converged"]
+    assert 0.0 <= d["heat_outside_contacts_fraction"] < 1.0
+    # the Péclet-aware numbers are those of the re-solved chain's own contacts (solved here again)
+    st = m.load_state(state_files[scheme])
+    re = resolved(st, kappa)
+    heat = C.chain_contacts(re)
+    assert d["chains"]["peclet_aware"]["iterations"] == re.iterations
+    assert len(d["contacts"]) == 2
+    for c in d["contacts"]:
+        assert c["peclet"] > 0 and c["fem"]["method"] == "3d"
+        assert {"mean_dT", "max_dT"} <= set(c["fem"]) and {"mean_dT", "max_dT"} <= set(c["winkler"])
+        pa = c["peclet_aware"]
+        assert pa["converged"] and pa["match"] in ("same", "changed")
+        twin = min(heat.contacts, key=lambda ct: abs(ct.centre - pa["centre"]))
+        w = twin.winkler_disk()
+        assert pa["mean_dT"] == pytest.approx(w["mean_dT"], rel=1e-12)
+        assert pa["max_dT"] == pytest.approx(w["max_dT"], rel=1e-12)
+        assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
+        # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
+        assert pa["factor"] == pytest.approx(C.peclet_conductance_factor(pa["peclet"], profile=twin.heat), rel=2e-3)
+        assert pa["factor"] > 1.0 and pa["mean_dT"] < c["winkler"]["mean_dT"]
+        # the 3D half-space of the state's heat is cooler than the Winkler disk; the Péclet-aware chain
+        # meets its own FEM mean (issue target 5 %; measured <= 0.3 %, coarse mesh here)
+        assert c["winkler"]["fem_over_chain"]["mean"] < 0.97
+        assert pa["fem_over_chain"]["mean"] == pytest.approx(1.0, abs=0.05)
+        assert pa["fem"]["heat"] == ("state's contact" if pa["same_heat"] else "own contact")
+        assert pa["fem"]["heat_flow"] == pytest.approx(pa["heat_flow"], rel=1e-10)
+    assert sorted(Path(f).name for f in d["files"]) == ["contact_0.vtu", "contact_1.vtu"]
+    assert (tmp_path / "contact_0.vtu").stat().st_size > 1000
+
+
+def test_infinite_diffusivity_reproduces_the_winkler_chain(state_files):
+    st = chain.load_state(state_files["paper"])
+    assert isinstance(st, m.SlideResult)
+    out = chain.state_crosscheck(st, 1e300, contacts="hottest:2")  # κ -> ∞: Pe -> 0, g = 1
     assert len(out["contacts"]) == 2
     for c in out["contacts"]:
-        assert {"peclet", "half_width", "heat_flow", "centre", "fem", "winkler", "peclet_aware"} <= set(c)
-        assert c["peclet"] < 1e-200
+        assert c["peclet"] < 1e-200 and c["fem"]["method"] == "axisymmetric"
         assert c["fem"]["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"], rel=5e-3)
-        assert c["peclet_aware"]["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"], rel=1e-12)  # g(0) = 1
+        pa = c["peclet_aware"]
+        assert pa["match"] == "same" and pa["factor"] == 1.0 and pa["same_heat"]
+        assert pa["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"], rel=1e-12)
+        assert pa["max_dT"] == pytest.approx(c["winkler"]["max_dT"], rel=1e-12)
+        assert c["peclet_fixed_heat"]["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"], rel=1e-12)
     assert out["contacts"][0]["chain_max_dT"] >= out["contacts"][1]["chain_max_dT"]  # hottest first
-    assert 0.0 <= out["heat_outside_contacts_fraction"] < 1.0
 
 
-def test_state_cli_json_and_vtu(state_file, tmp_path, capsys):
-    code = main(["state", str(state_file), "--diffusivity", "1e-3", "--contacts", "hottest:1", "--json",
-                 "--vtu", str(tmp_path)])
-    assert code == 0
-    d = json.loads(capsys.readouterr().out)
-    c = d["contacts"][0]
-    assert c["peclet"] > 0 and c["fem"]["method"] == "3d"
-    assert c["fem"]["mean_dT"] < c["winkler"]["mean_dT"]  # the moving body removes more heat
-    corr = c["fem_corrected"]
-    assert corr["mean_dT"] == pytest.approx(c["fem"]["mean_dT"] / (1 + corr["rest_mean_error"]), rel=1e-12)
-    assert abs(corr["rest_mean_error"]) < 1e-2
-    assert (tmp_path / "contact_0.vtu").stat().st_size > 1000
+def test_isothermal_state_keeps_its_heat_and_shares_the_fem(tmp_path):
+    # at fixed viscosity the conductance does not change the powers: same contacts, same heat,
+    # T3/g exactly, and one FEM serves both chains
+    st = m.slide(m.self_affine_profile(256, DX, 1e-6, 0.7, seed=3), DX, MAT, vbar=1.0, Fbar=5.0)
+    out = chain.state_crosscheck(st, 1e-9, contacts="all", **COARSE)
+    assert len(out["contacts"]) == out["n_contacts"] >= 2
+    for c in out["contacts"]:
+        pa = c["peclet_aware"]
+        assert pa["match"] == "same" and pa["same_heat"] and pa["fem"] == c["fem"]
+        assert pa["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"] / pa["factor"], rel=1e-10)
+        assert pa["max_dT"] == pytest.approx(c["winkler"]["max_dT"] / pa["factor"], rel=1e-10)
+        # with the heat fixed, the estimate is the re-solve (the factor's table against its exact form)
+        assert pa["factor"] == pytest.approx(c["peclet_fixed_heat"]["factor"], rel=2e-3)
+
+
+def test_a_peclet_state_is_its_own_peclet_chain_and_is_re_solved_for_winkler(tmp_path, state_files):
+    kappa = 1e-9
+    f = save_with_cli(tmp_path / "pe.npz", extra=("--conductance", "peclet", "--diffusivity", str(kappa)))
+    out = chain.state_crosscheck(chain.load_state(f), kappa, contacts="hottest:1", **COARSE)
+    assert out["chains"]["peclet_aware"]["source"] == "state" and out["chains"]["winkler"]["source"] == "re-solve"
+    ref = chain.state_crosscheck(chain.load_state(state_files["paper"]), kappa, contacts="all", **COARSE)
+    c = out["contacts"][0]
+    twin = min(ref["contacts"], key=lambda r: abs(r["centre"] - c["winkler"]["centre"]))
+    # the Winkler re-solve is the Winkler state of the other file; the Péclet state the other's re-solve
+    assert c["winkler"]["mean_dT"] == pytest.approx(twin["winkler"]["mean_dT"], rel=1e-9)
+    assert c["peclet_aware"]["mean_dT"] == pytest.approx(twin["peclet_aware"]["mean_dT"], rel=1e-9)
+    assert c["peclet_aware"]["match"] == "self"
+
+
+def test_match_contacts_same_changed_split_merged_vanished_and_the_ring_end():
+    L, dx = 100.0, 1.0
+
+    def ct(a, b):
+        return SimpleNamespace(start=a, stop=b)
+
+    ref = [ct(10, 20), ct(30, 40), ct(50, 60), ct(70, 72), ct(80, 84), ct(97, 103)]
+    other = [ct(10, 20), ct(31, 34), ct(36, 40), ct(49, 73), ct(-2.5, 2.5)]
+    got = chain.match_contacts(ref, other, L, dx)
+    assert [g["kind"] for g in got] == ["same", "split", "merged", "merged", "vanished", "changed"]
+    assert got[1]["parts"] == [2, 1] and got[1]["overlaps"] == [pytest.approx(4.0), pytest.approx(3.0)]
+    assert got[2]["parts"] == [3] and got[3]["parts"] == [3]
+    assert got[5]["parts"] == [4] and got[5]["overlaps"][0] == pytest.approx(5.0)  # across the ring end
+    assert chain.match_contacts(ref[:1], [ct(20, 30)], L, dx)[0]["kind"] == "vanished"  # touching only
+    assert chain.match_contacts(ref[:1], [ct(110, 120)], L, dx)[0]["kind"] == "same"  # one turn later
+
+
+def test_a_failed_re_solve_says_so_and_reports_no_temperatures(state_files, monkeypatch):
+    st = chain.load_state(state_files["paper"])
+    # κ so small that every contact's Pe exceeds the Péclet chain's range: the re-solve raises
+    out = chain.state_crosscheck(st, 1e-15, contacts="hottest:1")
+    c = out["contacts"][0]
+    rec = out["chains"]["peclet_aware"]
+    assert rec["usable"] is False and rec["status"] == "error" and "clet" in rec["error"]
+    assert c["peclet_aware"]["mean_dT"] is None and c["peclet_aware"]["max_dT"] is None
+    assert c["fem"] is None and "PECLET_MAX" in c["fem_skipped"]
+    assert c["winkler"]["mean_dT"] > 0  # the state's own numbers are still there
+    # a re-solve that returns without converging (strict=False) is reported as such
+    real = m.slide
+
+    def failing(*args, **kw):
+        import dataclasses
+
+        r = real(*args, **kw)
+        return dataclasses.replace(r, converged=False, status=m.Status.ITERATION_LIMIT)
+
+    monkeypatch.setattr(m, "slide", failing)
+    out = chain.state_crosscheck(st, 1e-9, contacts="hottest:1", **COARSE)
+    pa = out["contacts"][0]["peclet_aware"]
+    assert out["chains"]["peclet_aware"]["converged"] is False
+    assert out["chains"]["peclet_aware"]["status"] == "iteration_limit"
+    assert pa == {"converged": False, "status": "iteration_limit", "status_message": pa["status_message"],
+                  "mean_dT": None, "max_dT": None}
+
+
+def test_parallel_partition_state_uses_the_interface_heat_fem(tmp_path):
+    mat = m.Material(1e6, 1e4, lambda_elastomer=0.25e-6, lambda_rigid=0.75e-6, partition="parallel")
+    st = m.slide(m.self_affine_profile(256, DX, 1e-6, 0.7, seed=3), DX, mat, vbar=1.0, Fbar=5.0, isothermal=False)
+    out = chain.state_crosscheck(st, 1e300, contacts="hottest:1")
+    assert "interface" in out["fem_model"]
+    c = out["contacts"][0]
+    # at rest the interface-heat FEM is the single body of λ_e + λ_r: it returns the parallel chain's T3
+    assert c["fem"]["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"], rel=5e-3)
+    assert c["fem"]["heat_flow_elastomer"] == pytest.approx(0.25 * c["fem"]["heat_flow"], rel=1e-8)
 
 
 def exit_code(argv):
@@ -191,35 +338,47 @@ def exit_code(argv):
     (["--diffusivity", "1e-7", "--contacts", "hottest:0"], "contacts"),
     (["--diffusivity", "1e-7", "--contacts", "coolest:2"], "contacts"),
 ])
-def test_state_cli_bad_input_exits_2(state_file, capsys, argv_tail, message):
-    assert exit_code(["state", str(state_file), *argv_tail]) == 2
+def test_state_cli_bad_input_exits_2(state_files, capsys, argv_tail, message):
+    assert exit_code(["state", str(state_files["paper"]), *argv_tail]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
 
 
-def test_state_cli_bad_files_exit_2(tmp_path, state_file, capsys):
-    assert main(["state", str(tmp_path / "missing.npz"), "--diffusivity", "1e-7"]) == 2
-    assert "not found" in capsys.readouterr().err
-    # another version
-    with np.load(state_file) as data:
+def _rewrite(src, dst, meta_change=None, **arrays_change):
+    with np.load(src) as data:
         arrays = {k: data[k] for k in data.files}
     meta = json.loads(str(arrays.pop("meta")))
-    meta["version"] = "0.0.1"
-    other = tmp_path / "old.npz"
-    np.savez(other, meta=np.array(json.dumps(meta)), **arrays)
-    assert main(["state", str(other), "--diffusivity", "1e-7"]) == 2
-    assert "written by mdrflash '0.0.1'" in capsys.readouterr().err
-    # no contacts
-    arrays["contact"] = np.zeros_like(arrays["contact"])
-    meta["version"] = m.__version__
-    none = tmp_path / "none.npz"
-    np.savez(none, meta=np.array(json.dumps(meta)), **arrays)
-    assert main(["state", str(none), "--diffusivity", "1e-7"]) == 2
-    assert "no contact" in capsys.readouterr().err
-    # not a state file
+    meta.update(meta_change or {})
+    arrays.update(arrays_change)
+    np.savez(dst, meta=np.array(json.dumps(meta)), **arrays)
+    return dst
+
+
+def test_state_cli_bad_files_exit_2(tmp_path, state_files, capsys):
+    def one_line(code, needle):
+        assert code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err
+
+    src = state_files["paper"]
+    one_line(main(["state", str(tmp_path / "missing.npz"), "--diffusivity", "1e-7"]), "not found")
+    other = _rewrite(src, tmp_path / "old.npz", {"mdrflash_version": "0.0.1"})
+    one_line(main(["state", str(other), "--diffusivity", "1e-7"]), "written by mdrflash 0.0.1")
+    with np.load(src) as data:
+        none = _rewrite(src, tmp_path / "none.npz", contact=np.zeros_like(data["contact"]))
+    one_line(main(["state", str(none), "--diffusivity", "1e-7"]), "no contact")
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip")
-    assert main(["state", str(junk), "--diffusivity", "1e-7"]) == 2
+    one_line(main(["state", str(junk), "--diffusivity", "1e-7"]), "junk.npz")
+    fmt = _rewrite(src, tmp_path / "fmt.npz", {"format_version": 99})
+    one_line(main(["state", str(fmt), "--diffusivity", "1e-7"]), "version")
+
+
+def test_state_cli_other_version_exits_2_as_a_process(tmp_path, state_files):
+    other = _rewrite(state_files["continuum"], tmp_path / "old.npz", {"mdrflash_version": "0.0.1"})
+    p = run_module("fem_reference.cli", "state", str(other), "--diffusivity", "1e-9")
+    assert p.returncode == 2 and p.stdout == ""
+    assert len(p.stderr.strip().splitlines()) == 1 and "0.0.1" in p.stderr
 
 
 @pytest.mark.slow
