@@ -9,7 +9,10 @@ Targets at default settings (issue 4):
 * each case in at most 60 s on a 2-core machine;
 * one real chain contact's FEM (``bc="radial-flux"``, its MDR flux) at Pe <= 10 on the default
   mesh in at most 30 s (issue 13), printed with its ratio to the Pe = 0 axisymmetric solve
-  of the same contact, measured in the same run.
+  of the same contact, measured in the same run; and, informative, the whole
+  ``state_crosscheck`` of that contact (the Péclet-aware re-solve, the FEM of both chains' own
+  heat and their same-mesh rest solves). The Péclet-aware chain's own cost against the
+  Winkler chain is ``benchmarks/bench_peclet.py``.
 
 For each case the default mesh is timed, preceded by coarser meshes
 (``base_cells``) so that the output reads as a work-precision table; ``--refine``
@@ -117,6 +120,20 @@ def run_contact() -> dict:
                      "ratio": seconds / baseline, "passed": passed})
         print(f"contact ({contact.sites.size} sites) Pe={pe:<4g} {r.method:12s} dofs={r.dofs:7d} t={seconds:6.2f}s "
               f"= {seconds / baseline:6.1f} x baseline {'PASS' if passed else 'FAIL'}", flush=True)
+    # the whole cross-check of that contact (informative): the Péclet-aware re-solve, the FEM of both
+    # chains' own heat and the same-mesh rest solves that correct them
+    state = mdrflash.slide(z, 2e-6, mat, vbar=1.0, Fbar=5.0, isothermal=False)
+    kappa = state.velocity * contact.half_width / 2.0  # Pe = 1 for this contact
+    solve.clear_cache()
+    t0 = time.perf_counter()
+    out = chain.state_crosscheck(state, kappa, contacts="hottest:1")
+    seconds = time.perf_counter() - t0
+    c = out["contacts"][0]
+    rows.append({"peclet": c["peclet"], "method": "state_crosscheck", "seconds": seconds, "ratio": seconds / baseline,
+                 "passed": None})
+    print(f"state_crosscheck of that contact at Pe={c['peclet']:.3g} (re-solve, both chains' FEM, rest corrections): "
+          f"t={seconds:6.2f}s = {seconds / baseline:6.1f} x baseline, Péclet-aware mean/FEM "
+          f"{1 / c['peclet_aware']['fem_over_chain']['mean']:.4f}", flush=True)
     return {"rows": rows, "all_targets_met": ok}
 
 

@@ -325,6 +325,21 @@ def test_parallel_partition_state_uses_the_interface_heat_fem(tmp_path):
     assert c["fem"]["heat_flow_elastomer"] == pytest.approx(0.25 * c["fem"]["heat_flow"], rel=1e-8)
 
 
+def test_state_cli_table_and_a_warning_for_a_chain_without_numbers(state_files, capsys):
+    # κ so small that the Péclet-aware re-solve is out of range: a warning line, the table without its numbers
+    assert main(["state", str(state_files["paper"]), "--diffusivity", "1e-15", "--contacts", "hottest:1"]) == 0
+    cap = capsys.readouterr()
+    warn = cap.err.strip().splitlines()
+    assert len(warn) == 1 and "warning: the peclet_aware chain reports no temperatures" in warn[0]
+    lines = cap.out.strip().splitlines()
+    assert lines[0].startswith("heat outside contacts") and "re-solve" in cap.out
+    assert lines[-1].split()[-1] == "failed"  # the contact's match column
+    assert main(["state", str(state_files["continuum"]), "--diffusivity", "1e-9", "--contacts", "hottest:1",
+                 "--base-cells", "10"]) == 0
+    row = capsys.readouterr().out.strip().splitlines()[-1].split()
+    assert row[-1] in ("same", "changed") and float(row[-2]) > 1.0  # match and factor g
+
+
 def exit_code(argv):
     try:
         return main(argv)
