@@ -115,7 +115,7 @@ def parse_contacts(spec: str) -> tuple[str, int | None]:
     """``"all"`` or ``"hottest:N"`` (``N >= 1``) -> ``("all", None)`` / ``("hottest", N)``.
 
     Raises :class:`mdrflash.ParameterError` (a ``ValueError``) otherwise."""
-    from mdrflash.errors import ParameterError
+    from mdrflash import ParameterError
 
     if spec == "all":
         return "all", None
@@ -358,11 +358,11 @@ def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat
     else:
         kind = match["kind"]
         if kind == "vanished":
-            return {"converged": True, "match": "vanished", "mean_dT": None, "max_dT": None,
+            return {"converged": ch["converged"], "match": "vanished", "mean_dT": None, "max_dT": None,
                     "note": "no contact of this chain overlaps the state's contact"}
         other = heat.contacts[match["parts"][0]]
         parts = [dict(_part(heat.contacts[j], res, v0, kappa), overlap=ov)
-                 for j, ov in zip(match["parts"], match["overlaps"])]
+                 for j, ov in zip(match["parts"], match["overlaps"])] if kind in ("split", "merged") else []
     p = _part(other, res, v0, kappa)
     entry = {"converged": ch["converged"], "match": kind, "mean_dT": p["mean_dT"], "max_dT": p["max_dT"]}
     if not ch["converged"]:
@@ -372,7 +372,7 @@ def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat
     entry["heat_net_over_abs"] = p["heat_net_over_abs"]
     entry.update(centre=p["centre"], half_width=p["half_width"], peclet=p["peclet"], heat_flow=p["heat_flow"],
                  sites=p["sites"])
-    if kind in ("split", "merged"):
+    if parts:
         entry["parts"] = parts
     same = other is ct or _same_heat(other, ct)
     entry["same_heat"] = bool(same)

@@ -286,6 +286,37 @@ def test_match_contacts_same_changed_split_merged_vanished_and_the_ring_end():
     assert chain.match_contacts(ref[:1], [ct(110, 120)], L, dx)[0]["kind"] == "same"  # one turn later
 
 
+def test_split_and_vanished_contacts_of_the_re_solve(monkeypatch):
+    # the re-solve's contacts altered by hand (the heat stays): the state's hottest contact split in two
+    # by freeing a site in its middle, or removed altogether
+    import dataclasses
+
+    st = m.slide(m.self_affine_profile(256, DX, 1e-6, 0.7, seed=3), DX, MAT, vbar=1.0, Fbar=5.0)
+    hot = C.chain_contacts(st).hottest(1)[0]
+    assert hot.sites.size >= 5
+    real = m.slide
+
+    for cut, kind in ((hot.sites[hot.sites.size // 3:hot.sites.size // 3 + 1], "split"), (hot.sites, "vanished")):
+        def altered(*args, cut=cut, **kw):
+            r = real(*args, **kw)
+            contact = r.contact.copy()
+            contact[cut] = False
+            return dataclasses.replace(r, contact=contact)
+
+        monkeypatch.setattr(m, "slide", altered)
+        c = chain.state_crosscheck(st, 1e-9, contacts="hottest:1", base_cells=8)["contacts"][0]
+        monkeypatch.setattr(m, "slide", real)
+        pa = c["peclet_aware"]
+        assert pa["match"] == kind
+        if kind == "vanished":
+            assert pa["mean_dT"] is None and pa["max_dT"] is None
+            continue
+        assert len(pa["parts"]) == 2 and pa["parts"][0]["overlap"] >= pa["parts"][1]["overlap"]
+        assert pa["parts"][0]["sites"] + pa["parts"][1]["sites"] == hot.sites.size - 1
+        assert pa["mean_dT"] == pa["parts"][0]["mean_dT"] and pa["half_width"] < hot.half_width
+        assert not pa["same_heat"] and pa["fem"]["heat"] == "own contact"
+
+
 def test_a_failed_re_solve_says_so_and_reports_no_temperatures(state_files, monkeypatch):
     st = chain.load_state(state_files["paper"])
     # κ so small that every contact's Pe exceeds the Péclet chain's range: the re-solve raises
