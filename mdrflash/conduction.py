@@ -857,7 +857,7 @@ PECLET_TABLE_FILE = "data/peclet_mean_table.npz"
 #: Pe range of the Péclet-aware chain's factor
 PECLET_CHAIN_MAX = 1000.0
 #: below this fraction of the response of |q1|, a contact's signed heat is taken to cancel
-SIGNED_HEAT_MIN = 0.1
+SIGNED_HEAT_MIN = 0.01
 
 
 def build_peclet_mean_table(path=None, *, n_beta=2049, nodes_per_decade=16, pe_min=1e-2,

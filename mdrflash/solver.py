@@ -114,7 +114,11 @@ class SlideResult:
         ``"winkler"`` or ``"peclet"`` (:func:`slide`).
     peclet_factor : ndarray or None
         With ``conductance="peclet"``: the factor ``g`` of every site's elastomer
-        conductance (1 outside contacts), consistent with the returned state.
+        conductance (1 outside contacts) the state was solved with.
+    peclet_residual : float
+        Coupled solves with ``conductance="peclet"``: ``max |G - g|/max G``, G the factors of
+        the returned state's own contacts and heat (at most ``PECLET_TOL`` = 1e-9 when
+        converged); NaN otherwise.
     """
 
     mu: float
@@ -158,6 +162,7 @@ class SlideResult:
     provenance: dict | None = field(default=None, repr=False)
     conductance: str = "winkler"
     peclet_factor: np.ndarray | None = field(default=None, repr=False)
+    peclet_residual: float = float("nan")
 
     def save(self, path):
         """Write this state to ``path`` (``.npz``): :func:`mdrflash.save_state`."""
@@ -397,6 +402,7 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
     vl = mat.viscosity_law_tuple()
     Inv = np.full((nr, n if ctx.peclet else 1), 1.0 / (2.0 * lam * ctx.dx) if temps else 0.0)
     G = np.ones((nr, n)) if ctx.peclet else None
+    Pres = np.full(nr, np.nan)
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
     if FN is not None and not ctx.thermal and not ctx.peclet:
@@ -429,8 +435,8 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
                     def heat(g, r=r):  # a self-consistent state: p = (θ - 1) C T0
                         return (Theta[r] - 1.0) * ctx.site_conductance(g) * mat.T0
 
-                    out[r], bad[r], g = _peclet_loop(ctx, resolve, heat, C[r], lambda: None,
-                                                     out[r], bad[r])
+                    out[r], bad[r], g, Pres[r] = _peclet_loop(ctx, resolve, heat, C[r],
+                                                              lambda: None, out[r], bad[r])
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
         kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0, vl, ctx.k,
@@ -447,7 +453,7 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
                                C[r], Pw[r], Tau[r], Tt[r] if temps else None,
                                Theta[r] if ctx.thermal else None, int(nc), nc * ctx.dx, rms,
                                cs, dT_mean, dT_flash, residual, released, None, None,
-                               None if G is None else G[r]))
+                               None if G is None else G[r], Pres[r]))
     return results
 
 
@@ -487,25 +493,35 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad):
     ``contact``/``part()`` its contacts, ``resolve(Kc, out_row)`` re-solves the row with the
     per-site couplings ``Kc`` from the current state. Iterates until the factors of the
     state it produced equal (to :data:`PECLET_TOL`) those it was solved with. Returns
-    ``(out_row, bad, g)``; a row whose factors do not settle in :data:`PECLET_MAXIT`
-    iterations gets status ``ITERATION_LIMIT``.
+    ``(out_row, bad, g, residual)``: ``residual = max |G(g) - g|/max G(g)`` of the returned
+    state (G: the factors of its own contacts and heat). A row whose factors do not settle
+    in :data:`PECLET_MAXIT` iterations, or cycle (two contact configurations, each giving
+    the other's factors: two contacts that merge with one conductance and split with the
+    other — a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its residual.
     """
     from . import conduction
     mat = ctx.material
     n = contact.shape[0]
     g = np.ones(n)
+    g_before = None
+    residual = np.nan
     for _ in range(PECLET_MAXIT):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
-            return out_row, bad, g
+            return out_row, bad, g, residual
         g_new = conduction.site_peclet_factors(contact, heat(g), ctx.dx, ctx.v0,
                                                mat.diffusivity, part())
-        if np.max(np.abs(g_new - g)) <= PECLET_TOL * np.max(g_new):
-            return out_row, bad, g
+        scale = np.max(g_new)
+        residual = float(np.max(np.abs(g_new - g)) / scale)
+        if residual <= PECLET_TOL:
+            return out_row, bad, g, residual
+        if g_before is not None and np.max(np.abs(g_new - g_before)) <= PECLET_TOL * scale:
+            break  # a two-cycle: no fixed point between these two configurations
+        g_before = g
         g = g_new
         out_row, bad = resolve(ctx.site_coupling(g), out_row)
     out_row = np.array(out_row, dtype=float)
     out_row[5] = kernels.ST_MAXIT
-    return out_row, bad, g
+    return out_row, bad, g, residual
 
 
 def _peclet_isothermal(ctx, Pw, C, parts, Tt, summ, Inv, cols, G):
@@ -573,7 +589,7 @@ def _inputs(ctx, FN, z0):
 
 def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T, theta,
             nc, contact_length, rms, cs, dT_mean, dT_flash, residual, released, part, measure,
-            factor=None):
+            factor=None, peclet_residual=float("nan")):
     """Assemble a :class:`SlideResult` (status, residuals, failure handling)."""
     n = z.shape[0]
     inputs = _inputs(ctx, FN, z0)
@@ -611,7 +627,7 @@ def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, ta
         energy_residual=float(e_res), status_site=site, released_power=float(released),
         scheme=ctx.scheme, contact_part=part, contact_measure=measure, profile=z,
         material=ctx.material, inputs=inputs, conductance=ctx.conductance,
-        peclet_factor=factor)
+        peclet_factor=factor, peclet_residual=float(peclet_residual))
 
 
 # --------------------------------------------------------------------------------------
@@ -636,6 +652,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
     Inv = np.full((nr, n if ctx.peclet else 1),
                   1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0)
     G = np.ones((nr, n)) if ctx.peclet else None
+    Pres = np.full(nr, np.nan)
     vl = mat.viscosity_law_tuple()
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
@@ -669,7 +686,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                             rows[r], slopes[r], ms[r], prev, fr, ctx, W[r], Fo[r], C[r], Lo[r],
                             Po[r], So[r], Inv[r, :1], Theta[r], Kc=Kc)
 
-                    out[r], bad[r], g = _peclet_loop(
+                    out[r], bad[r], g, Pres[r] = _peclet_loop(
                         ctx, resolve, lambda g, r=r: pscale * Po[r], C[r],
                         lambda r=r: So[r] * ctx.dx, out[r], bad[r])
                     G[r] = g
@@ -689,7 +706,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                                Tau[r], Tt[r] if temps else None,
                                Theta[r] if ctx.thermal else None, int(nc), lc, rms, cs,
                                dT_mean, dT_flash, residual, pscale * Et, So[r], Lo[r],
-                               None if G is None else G[r]))
+                               None if G is None else G[r], Pres[r]))
     return results
 
 

@@ -61,6 +61,8 @@ def test_peclet_state_is_consistent_with_its_own_contacts(scheme, isothermal):
     g = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, mt.diffusivity,
                                        r.contact_part)
     assert np.max(np.abs(g - r.peclet_factor)) <= 1e-8 * np.max(g)
+    if not isothermal:
+        assert r.peclet_residual <= 1e-9
     assert np.all(r.peclet_factor >= 1.0) and np.max(r.peclet_factor) > 1.05
     C = 2 * DX * mt.contact_conductivity(r.peclet_factor)
     assert np.max(np.abs(r.T - mt.T0 - r.p / C)) <= 1e-12 * mt.T0
@@ -76,6 +78,8 @@ def test_a_fixed_point_that_does_not_settle_is_flagged():
                 conductance="peclet", strict=False)
     assert not r.converged
     assert r.status in (m.Status.ITERATION_LIMIT, m.Status.THERMAL_FORCE_JUMP)
+    if r.status == m.Status.ITERATION_LIMIT:
+        assert r.peclet_residual > 1e-9  # how far from consistent, stated
     c = m.slide(z, DX, mat(diffusivity=1e-8), vbar=3.0, Fbar=5.0, isothermal=False,
                 conductance="peclet", scheme="continuum")
     assert c.converged  # the continuum scheme's factors settle
