@@ -76,8 +76,9 @@ def test_users_of_the_core_take_public_modules_and_names(folder):
             seen.add(mod)
             assert not any(part.startswith("_") for part in mod.split(".")), (f.name, mod)
             assert not any(n.startswith("_") for n in names), (f.name, mod, names)
-    if folder == "fem_reference":  # what it uses today: the provenance module only
-        assert seen == {"mdrflash.provenance"}, seen
+    if folder == "fem_reference":  # what it uses: the package's top level (slide, states,
+        # the conduction module) and the provenance module
+        assert seen and seen <= {"mdrflash", "mdrflash.provenance", "mdrflash.conduction"}, seen
 
 
 def test_report_dispatch_finds_the_validation_package_beside_this_package():
