@@ -90,11 +90,7 @@ DOCSTRING_FIXES = {
 #: the build fails). Key: the listed module; value: (module, attribute, dotted name of the
 #: object to put there) triples, set only for the build. Fix the module and remove its entry:
 #: the build fails when the module imports without the stand-in.
-IMPORT_FIXES = {
-    # still reads validation._common.LAMBDA_STAR, which the restructuring moved to mdrflash.paper
-    "validation.check_fem_state": [("validation._common", "LAMBDA_STAR",
-                                    "mdrflash.paper.LAMBDA_STAR")],
-}
+IMPORT_FIXES = {}
 
 
 def _resolve(dotted):

@@ -53,8 +53,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import (NEWTON_TOL, ST_MAXIT, ST_NO_TEMPERATURE, ST_OK, TINY, _dphi,
-                      _free_series, _next_z0, _phi, _root_contact, _root_free)
+from .kernels import (NEWTON_TOL, ST_MAXIT, ST_NO_TEMPERATURE, ST_OK, ST_THERMAL_JUMP, TINY,
+                      _dphi, _free_series, _next_z0, _phi, _root_contact, _root_free)
 
 EPS = 2.220446049250313e-16
 TOUCH_MAXIT = 100  # a safety net; 3-6 iterations are typical
@@ -577,34 +577,53 @@ def _thermal_segment(da, di, Dl, wa, sa, inc, t0, x0, vl, K, paper, th0):
     the general path of :func:`thermal_pass`).
 
     Tries the closed-form branch of the entering state (contact throughout, or free
-    throughout), keeps it when the segment keeps that state at the root, and otherwise
+    throughout), keeps it when the segment keeps that state at the root (then its outputs
+    are the branch's closed forms, with the relaxation factor of the root), and otherwise
     solves the mixed segment (:func:`_mixed_root`). Returns ``(θ, ok, fk, dfk/dz0, w_b,
     dw_b/dz0, out_contact, L, P, Ef, s1, s2)`` with total derivatives along ``z0``
     (``dθ/dz0 = K P_z/(1 - K P_t t_θ)``, ``t_θ = t0 φ'(θ)``).
     """
     dmax = max(da, di)
-    th = -1.0
+    done = False
     if inc:
         a = 1.0 + (K * Dl * 0.5 * (da + di) if paper else 0.0)
         b = K * Dl * Dl * t0
-        thb, ph, ok = _root_contact(a, b, vl, th0)
-        if ok and (Dl >= 0.0 or di + Dl * t0 * ph >= 0.0):
-            th = thb
+        th, ph, ok = _root_contact(a, b, vl, th0)
+        t = t0 * ph
+        if ok and (Dl >= 0.0 or di + Dl * t >= 0.0):
+            # in contact throughout (the paper scheme's contact site)
+            fk = 0.5 * (da + di) + Dl * t
+            fk_t, fk_z = Dl, 1.0
+            Pd, Pd_t, Pd_z = Dl * Dl * t, Dl * Dl, 0.0
+            ef, Ef_t, Ef_z = 0.0, 0.0, 0.0
+            wb, wb_t, wb_z, outc, Li, s1, s2 = di, 0.0, 1.0, True, 1.0, 0.0, 1.0
+            done = True
     else:
-        thb, ph, e, ok = _root_free(K * wa * wa * 0.5, x0, vl, th0)
+        th, ph, e, ok = _root_free(K * wa * wa * 0.5, x0, vl, th0)
         if ok:
+            t = t0 * ph
+            x = 1.0 / t
             if dmax < e * wa or dmax <= 0.0:
-                th = thb
+                # free throughout (the paper scheme's free site)
+                wb = e * wa
+                wb_t = wb * x * x
+                wb_z = e * sa
+                fk, fk_t, fk_z, Pd, Pd_t, Pd_z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                ef = 0.5 * (wa * wa - wb * wb)
+                Ef_t = -wb * wb_t
+                Ef_z = wa * sa - wb * wb_z
+                outc, Li, s1, s2 = False, 0.0, -1.0, -1.0
+                done = True
             else:
-                t = t0 * ph
-                if _segment(da, di, Dl, t, 1.0 / t, e, wa, sa, inc)[14] < 0.0:
-                    th = thb  # no touchdown at this temperature
-    if th < 0.0:
+                (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
+                 s2) = _segment(da, di, Dl, t, x, e, wa, sa, inc)
+                done = s1 < 0.0  # no touchdown at this temperature
+    if not done:
         th, ph, ok = _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0 if ok else 1.0)
-    t = t0 * ph
-    x = 1.0 / t
-    (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
-     s2) = _segment(da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
+        t = t0 * ph
+        x = 1.0 / t
+        (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
+         s2) = _segment(da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
     Pi, P_t, P_z = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z)
     t_th = t0 * _dphi(th, ph, vl)
     den = 1.0 - K * P_t * t_th
@@ -801,7 +820,10 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
             passes += 1
             if st != 0:
                 return z0, F, Fx, Et, passes, st, bad
-            return z0, F, Fx, Et, passes, ST_OK if abs(F - FN) <= tol else ST_MAXIT, bad
+            # the bracket closed on a discontinuity of Σf: at strong heating a site's
+            # equation can fold (its cold root ends, only a hot one remains), the thermal
+            # form of a force jump; the returned state is self-consistent, off the target
+            return z0, F, Fx, Et, passes, ST_OK if abs(F - FN) <= tol else ST_THERMAL_JUMP, bad
         if st == 0:
             znew = _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2)
             if hi == np.inf and znew - z0 <= 1e-12 * span:

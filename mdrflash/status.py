@@ -66,10 +66,13 @@ _MESSAGES = {
                                  "status flips with its own temperature)",
     Status.NO_TEMPERATURE: "no positive self-consistent temperature exists",
     Status.THERMAL_FORCE_JUMP: "target normal force lies inside a thermal force jump: between "
-                               "the returned state and the next one a grazing site has no "
-                               "self-consistent contact state (its status flips with its own "
-                               "temperature); the nearest self-consistent state is returned "
-                               "with its residual",
+                               "the returned state and the next one a site's self-consistent "
+                               "temperature changes discontinuously (paper scheme: a grazing "
+                               "site has no self-consistent contact state, its status flips "
+                               "with its own temperature; continuum scheme: a fold of a site's "
+                               "equation at strong heating, where its cold root ends and only "
+                               "a hot one remains); the nearest self-consistent state is "
+                               "returned with its residual",
 }
 _WITH_SITE = (Status.INCONSISTENT_CONTACT, Status.NO_TEMPERATURE, Status.THERMAL_FORCE_JUMP)
 
