@@ -284,3 +284,26 @@ def test_scheme_as_a_sweep_axis():
         one = sw.run_point(cfg, hurst=0.7, vbar=0.1, Fbar=0.5, realisation=1, scheme=scheme)
         assert one["mu"] == float(ds["mu"].sel(hurst=0.7, vbar=0.1, Fbar=0.5, scheme=scheme,
                                                realisation=1))
+
+
+def test_a_fold_at_strong_heating_is_a_flagged_thermal_force_jump():
+    """Regression (paper's full set, H = -1, v̄ = 3.98, F̄ = 0.5, realisation 71, ΔT_flash/T0
+    ≈ 2): a site's equation folds — a cold root (free) ends and only a hot one (touching
+    down) remains — so Σf(z0) jumps. The solve returns the self-consistent state next to the
+    jump, flagged thermal_force_jump with its residual; displacement control on either side
+    of it confirms the jump."""
+    from mdrflash import paper
+    mt = paper.material()
+    z = paper.profiles(-1.0, 72)[71]
+    vbar = 3.98107170553
+    r = m.slide(z, DX, mt, vbar=vbar, Fbar=0.5, isothermal=False, scheme="continuum",
+                strict=False)
+    assert r.status == m.Status.THERMAL_FORCE_JUMP and r.residual <= 1e-12
+    assert 1e-3 < abs(r.force_residual) < 0.05 and m.usable(r.status, r.force_residual)
+    FN = r.normal_force / (1.0 + r.force_residual)
+    side = 1.0 if r.force_residual < 0 else -1.0
+    q = r.indentation + side * 1e-12 * H_RMS
+    other = m.slide(z, DX, mt, vbar=vbar, indentation=q, isothermal=False, scheme="continuum")
+    assert other.residual <= 1e-12
+    assert (r.normal_force - FN) * (other.normal_force - FN) < 0  # the target is in the jump
+    assert abs(other.normal_force - r.normal_force) > 1e-3 * FN
