@@ -61,6 +61,25 @@ def test_exit_code_and_files(report_dir):
     assert list((out / "vtu").glob("*.vtu"))
 
 
+def test_solve_counts_per_scheme(report_dir):
+    """The first screen counts the sweep solves and the excluded ones for each scheme."""
+    out, _ = report_dir
+    first = (out / "report.md").read_text().split("## Contents", 1)[0]
+    counts = re.findall(r"\[(paper|continuum)\] (\d+) solves in (\d+) sweeps; excluded from the "
+                        r"means \(counted and shown per point\): (\d+)", _unescape(first))
+    assert [c[0] for c in counts] == ["paper", "continuum"]
+    from mdrflash.sweep import open_results
+    per = {"paper": [0, 0], "continuum": [0, 0]}
+    for f in (out / "data" / "sweeps").glob("*.nc"):
+        ds = open_results(f)
+        key = "continuum" if f.stem.endswith("_continuum") else "paper"
+        per[key][0] += int(ds["converged"].size)
+        per[key][1] += int(C.failed(ds).sum())
+    for scheme, n, _, excluded in counts:
+        assert [int(n), int(excluded)] == per[scheme]
+    assert "[paper] is the paper's site scheme" in _unescape(first)
+
+
 def test_quick_wall_time(report_dir):
     out, _ = report_dir
     prov = json.loads((out / "provenance.json").read_text())
@@ -116,8 +135,11 @@ def test_headline_numbers_recomputed_from_data(report_dir, checks):
                                 rel=1e-6, abs=1e-15)
     # v̄² slope: the slopes table
     _, cols, body = read_csv(d / "fig5_mean_temperature_slopes.csv")
-    slopes = [float(r[cols.index("slope_full_thermal")]) for r in body]
-    assert max(abs(s - 2) for s in slopes) == checks[("fig5_mean_temperature", "v2_slope")]["value"]
+    for scheme in ("paper", "continuum"):
+        slopes = [float(r[cols.index("slope_full_thermal")]) for r in body
+                  if r[cols.index("scheme")] == scheme]
+        name = "v2_slope" + ("" if scheme == "paper" else "_continuum")
+        assert max(abs(s - 2) for s in slopes) == checks[("fig5_mean_temperature", name)]["value"]
     # μ drop at v̄ = 10, F̄ = 5
     pts = xr.load_dataset(d / "check_thermal_friction_points.nc", engine="h5netcdf")
     drop = -100 * float(pts["mu_change"].sel(vbar=10.0, Fbar=5.0))
@@ -146,11 +168,43 @@ def test_headline_numbers_recomputed_from_data(report_dir, checks):
                                rel=1e-12)
 
 
+def test_continuum_numbers_recomputed_from_data(report_dir, checks):
+    """The continuum section's verdicts from the raw sweeps and data files: the energy
+    identity of every state of the map (paper power: residual + E_free/(F_x v0) = 0), zero
+    excluded solves on the map and cuts, the refinement invariance and the coupling study's
+    largest β_T."""
+    import xarray as xr
+
+    from mdrflash.sweep import open_results
+    out, _ = report_dir
+    d = out / "data"
+    tau0 = paper.VISCOSITY / paper.SHEAR_MODULUS
+    worst = 0.0
+    for name in ("map_continuum", "vbar_cut_continuum", "Fbar_cut_continuum"):
+        ds = open_results(d / "sweeps" / f"{name}.nc")
+        assert int(C.failed(ds).sum()) == 0
+        work = ds["tangential_force"] * ds["vbar"] * paper.DX / tau0
+        ident = abs(ds["energy_residual"] + ds["released_power"] / work)
+        kappa = abs(ds["indentation"]) / (ds["vbar"] * paper.DX * ds["rms_slope"])
+        worst = max(worst, float((ident / np.maximum(1.0, kappa)).max()))
+    assert worst <= checks[("check_continuum", "energy_balance")]["value"] * (1 + 1e-12)
+    assert checks[("check_continuum", "energy_balance")]["passed"] is True
+    assert checks[("check_continuum", "no_excluded_solve")]["value"] == 0.0
+    disc = xr.load_dataset(d / "check_discretisation_solves.nc", engine="h5netcdf")
+    iso = disc.sel(scheme="continuum", solve="isothermal")
+    dev = float(abs(iso["mu"] / iso["mu"].sel(r=1) - 1).max())
+    assert dev <= checks[("check_discretisation", "continuum_invariance")]["value"] * (1 + 1e-12)
+    cp = [xr.load_dataset(d / f"check_coupling_exponents{s}.nc", engine="h5netcdf")
+          for s in ("", "_continuum")]
+    bt = max(float(e["beta_T_exponent"].where(e["hurst"] <= 0).max()) for e in cp)
+    assert bt == checks[("check_coupling", "beta_T_rough_max")]["value"]
+
+
 def test_referenced_files_exist(report_dir):
     out, _ = report_dir
     md = (out / "report.md").read_text()
     imgs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
-    assert len(imgs) >= 11
+    assert len(imgs) >= 16
     for p in imgs:
         assert (out / p).is_file(), p
         assert (out / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -195,7 +249,10 @@ def test_chain_states_vtu(report_dir):
     import meshio
     out, _ = report_dir
     files = sorted((out / "vtu").glob("fig6_flash_map_*.vtu"))
-    assert len(files) == 3
+    assert len(files) == 6  # three states per scheme
+    schemes = sorted(json.loads(f.with_name(f.name + ".json").read_text())["state"]["scheme"]
+                     for f in files)
+    assert schemes == ["continuum"] * 3 + ["paper"] * 3
     m = meshio.read(files[0])
     assert m.points.shape == (paper.N, 3)
     for key in ("w", "f", "p", "T", "contact", "indentation"):

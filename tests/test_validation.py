@@ -79,21 +79,41 @@ def test_result_contract(quick_results, name):
     io.dumps(res["parameters"])  # JSON-ready
 
 
-def test_fig5_headline_numbers(quick_results):
+@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+def test_fig5_headline_numbers(quick_results, scheme):
     res = quick_results["fig5_mean_temperature"]
-    assert _check(res, "isothermal_eq55")["value"] <= 1e-10
-    slopes = [row[3] for row in res["tables"]["slopes"]["rows"]]
+    sfx = C.suffix(scheme)
+    assert _check(res, "isothermal_eq55" + sfx)["value"] <= 1e-10
+    tab = res["tables"]["slopes"]
+    cols = tab["columns"]
+    mine = [row for row in tab["rows"] if row[0] == scheme]
+    slopes = [row[cols.index("slope_full_thermal")] for row in mine]
     assert all(abs(s - 2.0) <= 0.05 for s in slopes), slopes
-    assert _check(res, "crossover_prediction")["value"] == 1.0
+    assert _check(res, "crossover_prediction" + sfx)["value"] == 1.0
     # rough surfaces lose full contact first (the paper's "lower H at lower velocities")
-    rows = {row[0]: row for row in res["tables"]["slopes"]["rows"]}
-    up_to = [rows[H][1] for H in sorted(rows)]
+    rows = {row[cols.index("hurst")]: row for row in mine}
+    up_to = [rows[H][cols.index("full_contact_up_to_vbar")] for H in sorted(rows)]
     assert up_to == sorted(up_to)
 
 
-def test_full_contact_ratios(quick_results):
+def test_full_contact_identical_in_both_schemes(quick_results):
+    """In full contact the two schemes are one chain: Fig. 5's isothermal mean temperatures
+    agree to rounding wherever both are in full contact (1e-12 relative, plus the 1e-12 K
+    absolute rounding of temperatures stored in kelvin, as in Fig. 5's own check)."""
+    res = quick_results["fig5_mean_temperature"]
+    a, b = res["data"]["curves"], res["data"]["curves_continuum"]
+    both = a["isothermal_full_contact"] & b["isothermal_full_contact"]
+    assert int(both.sum()) > 0
+    T0 = paper.T0
+    excess = (abs(b["isothermal_dT_mean"] - a["isothermal_dT_mean"]) * T0
+              - 1e-12 * abs(a["isothermal_dT_mean"]) * T0).where(both)
+    assert float(excess.max()) <= 1e-12
+
+
+@pytest.mark.parametrize("key", ["ratios", "ratios_continuum"])
+def test_full_contact_ratios(quick_results, key):
     res = quick_results["check_full_contact"]
-    d = res["data"]["ratios"]
+    d = res["data"][key]
     full = (d["contact_fraction"] == 1.0) & (d["eq55"] >= 1e-3 * paper.T0)
     dev = abs(d["iso_paper_ratio"] - 1).where(full)
     assert float(dev.max()) <= 1e-10
@@ -113,14 +133,37 @@ def test_collapse_and_fem(quick_results):
 
 
 def test_failures_are_counted(quick_results):
-    """Non-converged solves are counted per point, never dropped."""
-    for name, key in (("fig4_friction_map", "map"), ("fig6_flash_map", "map")):
-        d = quick_results[name]["data"][key]
+    """Non-converged solves are counted per point, never dropped; the continuum scheme has
+    none on the map (PHYSICS §8), the paper scheme some (its strong-heating corner)."""
+    for name in ("fig4_friction_map", "fig6_flash_map"):
         R = quick_results[name]["parameters"]["sweep"]["surface"]["realisations"]
-        assert np.allclose(d["n_usable"] / R + d["failed_fraction"], 1.0)
-        assert float(d["failed_fraction"].max()) > 0  # the strong-heating corner fails
+        for key in ("map", "map_continuum"):
+            d = quick_results[name]["data"][key]
+            assert np.allclose(d["n_usable"] / R + d["failed_fraction"], 1.0)
+        assert float(quick_results[name]["data"]["map"]["failed_fraction"].max()) > 0
+        assert float(quick_results[name]["data"]["map_continuum"]["failed_fraction"].max()) == 0
     f4 = quick_results["fig4_friction_map"]
     assert 0 < _finding(f4, "failed_fraction")["value"] < 0.5
+    assert _finding(f4, "failed_fraction_continuum")["value"] == 0
+
+
+FIGURE_SCRIPTS = ("fig4_friction_map", "fig5_mean_temperature", "fig6_flash_map", "fig7_cuts",
+                  "fig8_exponents", "check_full_contact", "check_power_models",
+                  "check_thermal_friction")
+
+
+@pytest.mark.parametrize("name", FIGURE_SCRIPTS)
+def test_every_number_states_its_scheme(quick_results, name):
+    """Figs. 4-8 and the full-contact, power-model and friction checks: every check names its
+    scheme, both schemes have checks, and every table has a scheme column holding both."""
+    res = quick_results[name]
+    tags = [c["label"].split("]")[0] + "]" for c in res["checks"]
+            if c["label"].startswith("[")]
+    assert len(tags) == len(res["checks"]), [c["label"] for c in res["checks"]]
+    assert {"[paper]", "[continuum]"} <= set(tags)
+    for key, tab in res["tables"].items():
+        assert tab["columns"][0] == "scheme", (name, key)
+        assert {row[0] for row in tab["rows"]} == {"paper", "continuum"}, (name, key)
 
 
 def test_thermal_friction_headline(quick_results):
@@ -242,3 +285,116 @@ def test_sweep_disk_cache_needs_same_code(tmp_path, monkeypatch):
     C.clear_cache()
     assert len(calls) == 1 and calls[0]["resume"] is False
     assert code.read_text() == C.code_fingerprint()
+
+
+# ---------------------------------------------------------------------------------------------
+# the continuum, discretisation and coupling sections
+# ---------------------------------------------------------------------------------------------
+
+def test_paper_sweep_names_per_scheme():
+    """The paper scheme's sweeps keep their names and configurations; the continuum's are
+    the same grids under ``..._continuum``."""
+    import dataclasses
+    for sch in ("paper", "continuum"):
+        m = paper.map_sweep(**paper.QUICK_MAP, scheme=sch)
+        v, f = paper.cut_sweeps(**paper.QUICK_CUTS, scheme=sch)
+        sfx = C.suffix(sch)
+        assert (m.name, v.name, f.name) == ("map" + sfx, "vbar_cut" + sfx, "Fbar_cut" + sfx)
+        assert m.scheme == v.scheme == f.scheme == sch
+    c = paper.map_sweep(**paper.QUICK_MAP, scheme="continuum")
+    assert dataclasses.replace(c, scheme="paper", name="map") == paper.map_sweep(**paper.QUICK_MAP)
+    assert paper.lambda_star_for(1.0 / 3.0) == pytest.approx(paper.LAMBDA_STAR, rel=1e-14)
+
+
+def test_continuum_section(quick_results):
+    """The continuum's energy identity recomputed from the sweeps the section read (every
+    state, relative to max(1, κ)); zero excluded solves and the site equations on the claim's
+    sweeps; and a negative control: the paper scheme's map breaks the identity by far more."""
+    from validation import check_continuum as CC
+    res = quick_results["check_continuum"]
+    worst = 0.0
+    for cfg in CC.claim_configs(True) + CC.beyond_configs(True):
+        ds = C.sweep(cfg)
+        ident, kappa, _ = CC.energy_terms(ds, cfg)
+        worst = max(worst, float((ident / np.maximum(1.0, kappa)).where(C.usable(ds)).max()))
+    e = _check(res, "energy_balance")
+    assert worst == pytest.approx(e["value"], rel=1e-12) and worst <= 1e-12
+    assert _check(res, "no_excluded_solve")["value"] == 0.0
+    assert _check(res, "site_equations")["value"] <= 1e-12
+    from validation.fig4_friction_map import map_config
+    cfg = map_config(True)
+    ds = C.sweep(cfg)
+    ident, _, _ = CC.energy_terms(ds, cfg)
+    assert float(ident.where(C.usable(ds)).max()) > 1e-2  # the paper scheme: no such identity
+
+
+def test_richardson_limit_order_and_bounds():
+    from validation.check_discretisation import classify, richardson
+    r = np.array([2.0, 4.0, 8.0])
+    q = 2.0 + 3.0 * r ** -1.5
+    lim, unc, order, trend = richardson(*q)
+    assert lim == pytest.approx(2.0, rel=1e-13) and order == pytest.approx(1.5, rel=1e-12)
+    assert unc == pytest.approx(3.0 * 8 ** -1.5 / 2.0, rel=1e-12) and trend == 0
+    lim, unc, order, trend = richardson(1.0, 1.02, 1.01)         # oscillating
+    assert lim == 1.01 and unc == pytest.approx(0.02 / 1.01) and np.isnan(order)
+    lim, unc, order, trend = richardson(1.0, 2.0, 4.0)           # still growing ∝ r
+    assert lim == 4.0 and np.isinf(unc) and trend == 1.0
+    lim, unc, order, trend = richardson(5.0, 5.0, 5.0)           # invariant
+    assert lim == 5.0 and np.isinf(order)
+    code, err = classify(0.5, 4.0, np.inf, 1.0)                   # far below a rising bound
+    assert str(code) == "o" and err == pytest.approx(-0.875)
+    assert str(classify(8.0, 4.0, np.inf, 1.0)[0]) == "?"         # beyond it: unknown
+    assert str(classify(1.03, 1.0, 0.01, 0.0)[0]) == "w"
+    assert str(classify(1.10, 1.0, 0.01, 0.0)[0]) == "o"
+    assert str(classify(1.045, 1.0, 0.01, 0.0)[0]) == "?"
+    assert str(classify(np.nan, 1.0, 0.01, 0.0)[0]) == "x"
+
+
+def test_threshold_scan():
+    from validation.check_discretisation import threshold
+    v = np.array([0.01, 0.1, 1.0, 10.0])
+    text, x = threshold(list("ooww"), [0.5, 0.1, 0.01, 0.001], v)
+    # log-linear crossing of 5 % between (v̄, err) = (0.1, 0.1) and (1, 0.01): v̄ = 10^(log10 2 − 1)
+    assert text.startswith("1 ") and x == pytest.approx(10 ** (math.log10(2.0) - 1), rel=1e-12)
+    assert threshold(list("wwwo"), [0.0, 0.0, 0.0, 0.2], v)[0] == "none ≤ 10"
+    assert threshold(list("wwww"), [0.0] * 4, v) == ("all (≥ 0.01)", 0.01)
+    assert threshold(list("o?ww"), [0.5, 0.06, 0.01, 0.0], v)[0].startswith("≤ 1")
+    assert threshold(list("owwx"), [0.5, 0.01, 0.01, np.nan], v)[0].startswith("0.1")
+
+
+def test_discretisation_section(quick_results):
+    """The continuum's isothermal state is refinement-invariant; the paper scheme's
+    isothermal μ converges to it (smaller error at every larger r, at the worst point) and is
+    closer to it at the largest v̄ than at the smallest at every (H, F̄)."""
+    res = quick_results["check_discretisation"]
+    assert _check(res, "continuum_invariance")["value"] <= 1e-9
+    an = res["data"]["analysis"]
+    err = abs(an["mu_paper_error"].sel(solve="isothermal"))
+    assert bool((err.sel(r=1).isel(vbar=-1) < err.sel(r=1).isel(vbar=0)).all())
+    worst = err.max(("hurst", "vbar", "Fbar")).values
+    assert np.all(np.diff(worst) < 0), worst
+    H, V, F, Rf, R = (res["parameters"][k] for k in ("hurst", "vbar", "Fbar", "refinements",
+                                                     "realisations"))
+    assert len(res["tables"]["thresholds"]["rows"]) == 2 * 4 * len(H) * len(F)
+    ds = res["data"]["solves"]
+    assert ds["mu"].sizes["r"] == len(Rf) == 4 and ds.sizes["realisation"] == R
+
+
+def test_coupling_section(quick_results):
+    """The paper set's Λ row of the coupling study is Fig. 8's fit itself (same sweeps, same
+    fit); the smooth-surface exponents do not move with Λ."""
+    res = quick_results["check_coupling"]
+    f8 = quick_results["fig8_exponents"]
+    for sfx in ("", "_continuum"):
+        cp = res["data"]["exponents" + sfx]
+        lam = [float(x) for x, lb in zip(cp["Lambda"].values, cp["coupling"].values)
+               if lb == "paper"][0]
+        row = cp.sel(Lambda=lam)
+        ref = f8["data"]["exponents" + sfx].sel(hurst=row["hurst"].values)
+        for key in ("beta_T", "alpha_T", "beta_N", "alpha_N"):
+            np.testing.assert_allclose(row[f"{key}_exponent"].values,
+                                       ref[f"{key}_exponent"].values, rtol=1e-12)
+        assert _check(res, "smooth_coupling_invariance" + sfx)["passed"]
+    best = _finding(res, "beta_T_rough_max")["value"]
+    assert best == max(float(cp["beta_T_exponent"].where(cp["hurst"] <= 0).max())
+                       for cp in (res["data"]["exponents"], res["data"]["exponents_continuum"]))

@@ -57,5 +57,8 @@ SCRIPTS = (
     "check_power_models",
     "check_thermal_friction",
     "check_collapse",
+    "check_discretisation",
+    "check_coupling",
+    "check_continuum",
     "check_fem_winkler",
 )

@@ -13,6 +13,12 @@
   off). Failures are counted and shown at every point, never dropped silently.
 * :func:`check` / :func:`finding`: the entries of a script's ``checks`` and ``findings``.
 * :func:`save_png`: figures with provenance in the PNG metadata.
+* Schemes (PHYSICS.md §2 ``paper``, §8 ``continuum``): :data:`SCHEMES`, :func:`suffix` (the
+  continuum's names and keys end in ``_continuum``, the paper scheme's keep theirs),
+  :func:`tag` (``"[paper] "``, the prefix of every label, caption and table that holds a
+  number of one scheme), :func:`scheme_of` (the scheme of a sweep dataset) and
+  :func:`contact_length_fraction` (the contact set's measure over the length, ``L_c/L``: the
+  paper scheme's ``N_c/N``, the continuum's measure of its contact parts).
 """
 
 import argparse
@@ -28,6 +34,42 @@ from mdrflash import io, status
 from mdrflash.provenance import git_commit, package_version, provenance, solver_fingerprint
 
 _CACHE = {}
+
+#: the two discretisation schemes, the reproduction first
+SCHEMES = ("paper", "continuum")
+#: what each scheme is, in words (report text)
+SCHEME_TEXT = {"paper": "the paper's site discretisation (PHYSICS §2; the reproduction)",
+               "continuum": "the continuum-consistent scheme (PHYSICS §8: exact between the "
+                            "sites)"}
+
+
+def suffix(scheme):
+    """``""`` for the paper scheme, ``"_continuum"`` for the continuum (names, keys)."""
+    return "" if scheme == "paper" else f"_{scheme}"
+
+
+def tag(scheme):
+    """The label prefix of a number of ``scheme``: ``"[paper] "`` or ``"[continuum] "``."""
+    return f"[{scheme}] "
+
+
+def scheme_of(ds):
+    """The scheme of a sweep dataset (its stored configuration; ``"paper"`` if absent)."""
+    import json
+    cfg = json.loads(ds.attrs.get("config", "{}"))
+    sch = cfg.get("solver", {}).get("scheme", "paper")
+    return sch if isinstance(sch, str) else "+".join(sch)
+
+
+def contact_length_fraction(ds):
+    """``L_c/L``: the measure of the contact set over the profile length (dimensionless; the
+    paper scheme's ``N_c dx/(N dx) = N_c/N``, the continuum's Σ of its contact parts)."""
+    import json
+    cfg = json.loads(ds.attrs["config"])
+    length = cfg["surface"]["n"] * cfg["surface"]["dx"]
+    out = ds["contact_length"] / length
+    out.attrs = {"units": "1", "long_name": "contact length over profile length L_c/L"}
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -279,11 +321,32 @@ def pyplot():
     return plt
 
 
+#: log axes spanning more decades than this are drawn without minor ticks (their tick
+#: layout is most of matplotlib's drawing time on the report's multi-panel figures)
+MINOR_TICK_DECADES = 2.5
+
+
+def lighten_ticks(fig):
+    """Turn the minor ticks off on every log axis of ``fig`` spanning more than
+    :data:`MINOR_TICK_DECADES` decades (measured: ~4× faster to draw an 8-panel figure)."""
+    for ax in fig.axes:
+        for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+            lo, hi = sorted(lim)
+            if axis.get_scale() == "log" and lo > 0 and math.log10(hi / lo) > MINOR_TICK_DECADES:
+                axis.set_minor_locator(_null_locator())
+
+
+def _null_locator():
+    from matplotlib.ticker import NullLocator
+    return NullLocator()
+
+
 def save_png(fig, path, result, title=""):
-    """Stamp a matplotlib figure (:func:`stamp`), save it as PNG with provenance in its
-    metadata, close it."""
+    """Stamp a matplotlib figure (:func:`stamp`), lighten its ticks (:func:`lighten_ticks`),
+    save it as PNG with provenance in its metadata, close it."""
     import matplotlib.pyplot as plt
     stamp(fig, result)
+    lighten_ticks(fig)
     prov = provenance_of(result)
     meta = {"Title": title or result.get("title", ""), "Author": "mdrflash validation",
             "Software": f"mdrflash {prov['version']} (commit {prov['git_commit']})",
@@ -294,6 +357,19 @@ def save_png(fig, path, result, title=""):
     fig.savefig(path, dpi=110, metadata=meta)
     plt.close(fig)
     return path
+
+
+def same_limits(axs, x, y):
+    """Give every axis of ``axs`` the cell-edge limits of a log-spaced grid ``x`` × ``y`` (maps
+    drawn with ``pcolormesh(shading="nearest")`` side by side line up)."""
+    def edges(a):
+        a = np.asarray(a, float)
+        if a.size < 2:
+            return a[0] / 1.5, a[0] * 1.5
+        return a[0] / np.sqrt(a[1] / a[0]), a[-1] * np.sqrt(a[-1] / a[-2])
+    for ax in np.ravel(axs):
+        ax.set_xlim(*edges(x))
+        ax.set_ylim(*edges(y))
 
 
 def stamp(fig, result):

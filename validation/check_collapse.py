@@ -46,7 +46,7 @@ def _material(p, Lambda=LAMBDA):
                              activation=ACTIVATION)
 
 
-def _solve(p, H, R, vb, fb, isothermal, power, Lambda=LAMBDA):
+def _solve(p, H, R, vb, fb, isothermal, power, scheme, Lambda=LAMBDA):
     """Solve in physical units (v0 [m/s], F_N [N]) derived from the groups."""
     import mdrflash
     from mdrflash.surface import self_affine_profiles
@@ -57,7 +57,7 @@ def _solve(p, H, R, vb, fb, isothermal, power, Lambda=LAMBDA):
     v0 = vb * p["dx"] / tau0
     FN = fb * k * p["rms_height"]
     rs = mdrflash.slide(Z, p["dx"], mat, velocity=v0, normal_force=FN, isothermal=isothermal,
-                        power=power, strict=False)
+                        power=power, scheme=scheme, strict=False)
     h, dx, T0 = p["rms_height"], p["dx"], p["T0"]
     obs = np.array([[r.mu / r.rms_slope, r.contact_fraction, r.indentation / h,
                      r.dT_mean / T0, r.dT_flash / T0, r.Fbar, r.contact_slope * dx / h]
@@ -73,14 +73,14 @@ def run(quick=False, *, workdir=None, workers=None):
     from mdrflash import analytic
     t0 = time.perf_counter()
     Hs, R = HURST[quick], REALISATIONS[quick]
-    cases = [(H, vb, fb, iso, pw) for H in Hs for vb, fb in POINTS for iso in (True, False)
-             for pw in ("paper", "dissipated")]
+    cases = [(H, vb, fb, iso, pw, sch) for sch in C.SCHEMES for H in Hs for vb, fb in POINTS
+             for iso in (True, False) for pw in ("paper", "dissipated")]
     diffs = np.full((len(cases), len(OBSERVABLES)), np.nan)
     same_meta, diterations, mu_scale, control = [], [], [], []
     groups = []
-    for c, (H, vb, fb, iso, pw) in enumerate(cases):
-        oa, ma, mua, (mat_a, ka, va, Fa) = _solve(SET_A, H, R, vb, fb, iso, pw)
-        ob, mb, mub, (mat_b, kb, vbb, Fb) = _solve(SET_B, H, R, vb, fb, iso, pw)
+    for c, (H, vb, fb, iso, pw, sch) in enumerate(cases):
+        oa, ma, mua, (mat_a, ka, va, Fa) = _solve(SET_A, H, R, vb, fb, iso, pw, sch)
+        ob, mb, mub, (mat_b, kb, vbb, Fb) = _solve(SET_B, H, R, vb, fb, iso, pw, sch)
         both = np.array([a[0] and b[0] for a, b in zip(ma, mb)])
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.abs(oa - ob) / np.maximum(np.abs(oa), FLOOR)
@@ -93,7 +93,7 @@ def run(quick=False, *, workdir=None, workers=None):
         with np.errstate(invalid="ignore"):
             mu_scale.append(float(np.nanmax(np.abs(mub / mua / scale - 1)[both])) if both.any() else np.nan)
         if not iso and H == Hs[0] and pw == "paper":
-            oc, mc, _, _ = _solve(SET_B, H, R, vb, fb, iso, pw, Lambda=LAMBDA * 1.01)
+            oc, mc, _, _ = _solve(SET_B, H, R, vb, fb, iso, pw, sch, Lambda=LAMBDA * 1.01)
             okc = both & np.array([c_[0] for c_ in mc])
             if okc.any():
                 control.append(float(np.max(np.abs(oc[okc, 3] - oa[okc, 3]) / np.abs(oa[okc, 3]))))
@@ -111,36 +111,39 @@ def run(quick=False, *, workdir=None, workers=None):
     gA, gB = np.array(groups[0][9:12], float), np.array(groups[1][9:12], float)
     gdiff = float(np.max(np.abs(gA - gB) / np.abs(gA)))
     checks = [
-        C.check("collapse", "collapse: max relative difference of the dimensionless "
-                "observables between the two physical sets", worst, TOL, worst <= TOL,
+        C.check("collapse", "[paper] and [continuum]: max relative difference of the "
+                "dimensionless observables between the two physical sets", worst, TOL, worst <= TOL,
                 criterion="max <= tol",
-                detail=f"{len(cases)} cases × {R} realisations (H, points, isothermal/thermal, "
-                       "both power models); tolerance: the normal force is converged to "
+                detail=f"{len(cases)} cases × {R} realisations (both schemes, H, points, "
+                       "isothermal/thermal, both power models); tolerance: the normal force is converged to "
                        "rtol = 1e-10, so two solves of one dimensionless problem agree to "
                        "~1e-10 × the observables' sensitivity to F; ΔT/T0 relative to "
                        "max(|ΔT/T0|, 1e-5) (site temperatures are stored in kelvin)", digits=3,
                 headline=True,
                 source=f"data/{NAME}_diffs.csv"),
-        C.check("collapse_status", "same convergence flag and status in both sets (fraction of "
-                "cases)", float(np.mean(same_meta)), 1.0, all(same_meta),
+        C.check("collapse_status", "[paper] and [continuum]: same convergence flag and status in "
+                "both sets (fraction of cases)", float(np.mean(same_meta)), 1.0, all(same_meta),
                 criterion="fraction == tol", digits=3),
         C.check("groups_equal", "v̄, F̄, Λ computed from the physical inputs: max relative "
                 "difference A vs B", gdiff, 1e-12, gdiff <= 1e-12, criterion="max <= tol",
                 digits=3),
-        C.check("mu_scales_with_slope", "μ_B/μ_A = (h_B/dx_B)/(h_A/dx_A): max |ratio − 1|",
+        C.check("mu_scales_with_slope", "[paper] and [continuum]: μ_B/μ_A = "
+                "(h_B/dx_B)/(h_A/dx_A): max |ratio − 1|",
                 float(np.nanmax(mu_scale)), TOL, bool(np.nanmax(mu_scale) <= TOL),
                 criterion="max <= tol", detail="μ is not a group; μ/∇z is", digits=3),
-        C.check("negative_control", "Λ changed by 1 %: smallest relative change of ΔT_mean/T0",
+        C.check("negative_control", "[paper] and [continuum]: Λ changed by 1 %: smallest "
+                "relative change of ΔT_mean/T0",
                 float(min(control)) if control else np.nan, 1e-3,
                 bool(control) and min(control) >= 1e-3, criterion="min >= tol",
                 detail="the comparison resolves a real difference (ΔT ∝ Λ to first order)",
                 digits=3),
     ]
-    rows = [[H, vb, fb, "isothermal" if iso else "thermal", pw, *diffs[c]]
-            for c, (H, vb, fb, iso, pw) in enumerate(cases)]
+    rows = [[sch, H, vb, fb, "isothermal" if iso else "thermal", pw, *diffs[c]]
+            for c, (H, vb, fb, iso, pw, sch) in enumerate(cases)]
     tables = {
         "diffs": C.table("Max relative difference A vs B per case and observable",
-                         ["hurst", "vbar", "Fbar", "solve", "power", *OBSERVABLES], rows),
+                         ["scheme", "hurst", "vbar", "Fbar", "solve", "power", *OBSERVABLES],
+                         rows),
         "sets": C.table("The two physical parameter sets and their groups",
                         ["set", "G_Pa", "eta0_Pa_s", "dx_m", "h_m", "T0_K", "lambda_star_W_mK",
                          "v0_m_s", "F_N_N", "vbar", "Fbar", "Lambda", "activation"], groups),
@@ -149,7 +152,7 @@ def run(quick=False, *, workdir=None, workers=None):
                       coords={"case": np.arange(len(cases)), "observable": list(OBSERVABLES)})
     data.attrs = {"cases": dumps([list(c) for c in cases]), "tolerance": TOL}
     summary = (
-        "Two physical parameter sets that share v̄, F̄, Λ and Ũ (set B: G = 3.7 MPa, "
+        "Both schemes: two physical parameter sets that share v̄, F̄, Λ and Ũ (set B: G = 3.7 MPa, "
         "η0 = 220 Pa s, dx = 7 µm, h = 0.3 µm, T0 = 250 K) give the same μ/∇z, N_c/N, z0/h, "
         f"ΔT/T0 and convergence history to {worst:.2g} (relative), at the level of the solver's "
         "force tolerance; μ itself scales with h/dx. A 1 % change of Λ changes ΔT/T0 by ≥ "
@@ -178,11 +181,13 @@ def plot(result, outdir):
                        vmin=-17, vmax=-8)
     fig.colorbar(im, ax=ax, label="log10 max relative difference A vs B")
     ax.set_yticks(range(len(OBSERVABLES)), OBSERVABLES, fontsize=7)
-    ax.set_xlabel("case (H × (v̄, F̄) × isothermal/thermal × power model)")
+    ax.set_xlabel("case (scheme [paper, then continuum] × H × (v̄, F̄) × isothermal/thermal × "
+                  "power model)")
     ax.set_title(f"collapse onto the dimensionless groups (tolerance {TOL:g})")
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Relative difference of every dimensionless observable "
-             "between two physical parameter sets with the same groups (0 shown as 1e-17)."}]
+             "between two physical parameter sets with the same groups (0 shown as 1e-17); "
+             "[paper] scheme cases first, then [continuum]."}]
 
 
 def main(argv=None):

@@ -37,20 +37,76 @@ REALISATIONS = {True: 3, False: 20}
 ABS_ROUND = 1e-12  # [K] rounding of temperatures stored near T0 = 300 K (ε·T0 = 7e-14 K/site)
 
 
-def _solve(z, mat, vb, fb, isothermal, power):
+def _solve(z, mat, vb, fb, isothermal, power, scheme="paper"):
     import mdrflash
     try:
         return mdrflash.slide(z, paper.DX, mat, vbar=vb, Fbar=fb, isothermal=isothermal,
-                              power=power, strict=False)
+                              power=power, scheme=scheme, strict=False)
     except ArithmeticError:  # solver bug (reported); counted as failed
         return None
 
 
 def run(quick=False, *, workdir=None, workers=None):
+    t0 = time.perf_counter()
+    parts = {s: _scheme_part(quick, s) for s in C.SCHEMES}
+    checks = [c for s in C.SCHEMES for c in parts[s]["checks"]]
+    findings = [f for s in C.SCHEMES for f in parts[s]["findings"]]
+    dp, dc = parts["paper"]["data"], parts["continuum"]["data"]
+    full = (dp["contact_fraction"] == 1.0) & (dc["contact_fraction"] == 1.0)
+    big = full & (dp["eq55"] >= 1e-3 * paper.T0)
+    same = float(abs(dc["iso_paper_ratio"] / dp["iso_paper_ratio"] - 1).where(big).max())
+    # everywhere in full contact: 1e-12 relative plus the absolute rounding of ΔT in kelvin
+    excess = float((abs(dc["iso_paper_ratio"] - dp["iso_paper_ratio"]) * dp["eq55"]
+                    - 1e-12 * abs(dp["iso_paper_ratio"]) * dp["eq55"]).where(full).max())
+    nfull = int(full.sum())
+    checks.append(C.check(
+        "schemes_agree_full_contact", "[paper] vs [continuum]: isothermal ΔT_mean "
+        "[continuum]/[paper] − 1 where both are in full contact (max |·|, ΔT ≥ 1e-3 T0)", same,
+        1e-12, bool(same <= 1e-12 and excess <= ABS_ROUND and nfull > 0),
+        criterion="max <= tol, and every full-contact solve within tol + 1e-12 K",
+        detail=f"{nfull} solves (worst absolute excess {excess:.2g} K); in full contact the "
+               "continuum scheme is the paper's chain (PHYSICS §8), so every number agrees to "
+               "rounding", digits=3,
+        source=f"data/{NAME}_ratios.nc, data/{NAME}_ratios_continuum.nc: iso_paper_ratio"))
+    rows = parts["paper"]["rows"] + parts["continuum"]["rows"]
+    fb, R = parts["paper"]["Fbar"], parts["paper"]["realisations"]
+    Hs, vbs = parts["paper"]["hurst"], parts["paper"]["vbar"]
+    tab = C.table(f"Simulated/estimated ratios at F̄ = {fb:g}, λ* = {LAMBDA_STAR:g} W/(m K) "
+                  f"(means over {R} realisations) per scheme, and the tolerance each meets",
+                  ["scheme", "hurst", "vbar", "contact_fraction", "regime", "B", "iso_mean/Eq55",
+                   "tolerance_iso", "thermal_mean/Eq56exact", "tolerance_thermal(spread)",
+                   "thermal_dissipated_mean/Eq56exact", "Eq56lin/Eq56exact",
+                   "iso_flash_paper/Eq55", "iso_flash_dissipated/Eq55", "thermal_failed_fraction"],
+                  rows)
+    summary = (
+        f"Ratios of simulated to estimated temperatures over H and v̄ at F̄ = {fb:g} "
+        f"(λ* = {LAMBDA_STAR:g} W/(m K)), for both schemes (every check is stated for each; in "
+        "full contact the two schemes are the same chain, checked to rounding). In full "
+        "contact: the isothermal mean equals Eq. 55 to rounding; the thermal mean sits inside "
+        "the bracket set by its own site-to-site viscosity spread around Eq. 56 (the spread, not "
+        "the linearisation, is the larger effect here); Eq. 56 linearised departs from exact as "
+        "B grows. The flash temperature is not estimated by Eq. 55: it is the hottest site, by "
+        "a factor max s²/g² for the dissipated power and far more for the paper power "
+        "(reversible elastic part). In partial contact the estimates part (fewer dissipating "
+        "sites, ratio < 1), and the paper scheme's paper-power thermal solve often finds no "
+        "state near the target force (grazing sites; excluded and counted); the continuum "
+        "scheme's does.")
+    return C.finish({"name": NAME, "title": "Flash and mean temperatures vs the full-contact "
+                     "estimate", "quick": quick, "summary": summary,
+                     "parameters": {"Fbar": fb, "lambda_star": LAMBDA_STAR, "hurst": list(Hs),
+                                    "vbar": list(vbs), "realisations": R,
+                                    "schemes": list(C.SCHEMES)},
+                     "checks": checks, "findings": findings, "tables": {"ratios": tab},
+                     "data": {"ratios": dp, "ratios_continuum": dc},
+                     "states": {**parts["paper"]["states"], **parts["continuum"]["states"]}}, t0)
+
+
+def _scheme_part(quick, scheme):
+    """Every solve, check and finding of one scheme."""
     import xarray as xr
 
     from mdrflash import analytic
-    t0 = time.perf_counter()
+    sfx, tg = C.suffix(scheme), C.tag(scheme)
     T0, U = paper.T0, paper.ACTIVATION
     fb, _ = fbar_for(quick)
     mat = paper.material(LAMBDA_STAR)
@@ -80,8 +136,8 @@ def run(quick=False, *, workdir=None, workers=None):
                 A["eq55"][i, j, r] = eq55
                 A["lin_over_exact"][i, j, r] = (analytic.theta_linearised(B, U) / th_e
                                                 if np.isfinite(th_e) else np.nan)
-                ip = _solve(z, mat, vb, fb, True, "paper")
-                idd = _solve(z, mat, vb, fb, True, "dissipated")
+                ip = _solve(z, mat, vb, fb, True, "paper", scheme)
+                idd = _solve(z, mat, vb, fb, True, "dissipated", scheme)
                 A["contact_fraction"][i, j, r] = ip.contact_fraction
                 A["iso_paper_ratio"][i, j, r] = ip.dT_mean / eq55
                 A["iso_paper_absdev"][i, j, r] = abs(ip.dT_mean - eq55)
@@ -92,7 +148,7 @@ def run(quick=False, *, workdir=None, workers=None):
                 s2 = ((z - np.roll(z, -1)) / paper.DX) ** 2
                 A["flash_diss_identity"][i, j, r] = idd.dT_flash / (eq55 * s2.max() / g ** 2)
                 for key, power in (("paper", "paper"), ("diss", "dissipated")):
-                    th = _solve(z, mat, vb, fb, False, power)
+                    th = _solve(z, mat, vb, fb, False, power, scheme)
                     bad = th is None or not th.converged
                     A[f"th_{key}_failed"][i, j, r] = float(bad)
                     if bad or not np.isfinite(th_e):
@@ -106,7 +162,7 @@ def run(quick=False, *, workdir=None, workers=None):
     data = xr.Dataset({n: (dims, a) for n, a in A.items()},
                       coords={"hurst": list(Hs), "vbar": list(vbs), "realisation": np.arange(R)})
     data.attrs = {"Fbar": fb, "lambda_star": LAMBDA_STAR, "T0": T0, "activation": U,
-                  "abs_rounding_K": ABS_ROUND}
+                  "abs_rounding_K": ABS_ROUND, "scheme": scheme}
     full = A["contact_fraction"] == 1.0
     eq55 = A["eq55"]
     big = full & (eq55 >= 1e-3 * T0)
@@ -116,13 +172,13 @@ def run(quick=False, *, workdir=None, workers=None):
         exc = np.where(full, A[f"iso_{key}_absdev"] - 1e-10 * eq55, np.nan)
         ok = bool(np.nanmax(exc) <= ABS_ROUND) and bool(full.any())
         checks.append(C.check(
-            f"iso_eq55_{key}", f"isothermal ΔT_mean/Eq. 55 in full contact ({label}): max "
+            f"iso_eq55_{key}{sfx}", f"{tg}isothermal ΔT_mean/Eq. 55 in full contact ({label}): max "
             "|ratio − 1| (ΔT ≥ 1e-3 T0)", float(np.nanmax(dev)), 1e-10,
             bool(np.nanmax(dev) <= 1e-10) and ok, criterion="max dev <= tol and every solve "
             "|ΔT − Eq55| <= 1e-10 Eq55 + 1e-12 K",
             detail=f"{int(full.sum())} full-contact solves; worst absolute excess "
                    f"{np.nanmax(exc):.2g} K", digits=3,
-            source=f"data/{NAME}_ratios.nc: iso_{key}_ratio"))
+            source=f"data/{NAME}_ratios{sfx}.nc: iso_{key}_ratio"))
     for key, label in (("paper", "paper power"), ("diss", "dissipated power")):
         fullt = A[f"th_{key}_full"] == 1.0
         rt, lo, hi = A[f"th_{key}_ratio"], A[f"th_{key}_lo"], A[f"th_{key}_hi"]
@@ -132,49 +188,50 @@ def run(quick=False, *, workdir=None, workers=None):
         frac = float(inside[fullt].mean()) if fullt.any() else np.nan
         spread = float(np.nanmax(np.where(fullt, np.maximum(hi - 1, 1 - lo), np.nan)))
         checks.append(C.check(
-            f"thermal_eq56_{key}", f"thermal ΔT_mean/Eq. 56 exact in full contact ({label}) "
+            f"thermal_eq56_{key}{sfx}", f"{tg}thermal ΔT_mean/Eq. 56 exact in full contact ({label}) "
             "within the site viscosity spread", frac, 1.0, frac == 1.0,
             criterion="fraction inside [min τ_i, max τ_i]/τ(θ56) (± 1e-12 K/ΔT rounding) == tol",
             detail=f"{int(fullt.sum())} converged full-contact solves; largest spread half-width "
                    f"{spread:.3g}; worst |ratio − 1| "
                    f"{np.nanmax(np.where(fullt, abs(rt - 1), np.nan)):.3g}", digits=4,
-            headline=(key == "paper"), source=f"data/{NAME}_ratios.nc: th_{key}_ratio"))
+            headline=(key == "paper" and scheme == "paper"),
+            source=f"data/{NAME}_ratios{sfx}.nc: th_{key}_ratio"))
     fid = np.where(big, abs(A["flash_diss_identity"] - 1), np.nan)
     checks.append(C.check(
-        "flash_dissipated_identity", "isothermal dissipated flash = Eq. 55 · max s²/g² in full "
+        f"flash_dissipated_identity{sfx}", f"{tg}isothermal dissipated flash = Eq. 55 · max s²/g² in full "
         "contact: max |ratio − 1| (ΔT ≥ 1e-3 T0)", float(np.nanmax(fid)), 1e-10,
         bool(np.nanmax(fid) <= 1e-10), criterion="max dev <= tol",
         detail="the hottest site of a uniform-viscosity full contact is the steepest one",
-        digits=3, source=f"data/{NAME}_ratios.nc: flash_diss_identity"))
+        digits=3, source=f"data/{NAME}_ratios{sfx}.nc: flash_diss_identity"))
     fullt = A["th_paper_full"] == 1.0
     findings = [
-        C.finding("thermal_eq56_dev_paper", "thermal (paper) ΔT_mean/Eq. 56 exact − 1 in full "
+        C.finding(f"thermal_eq56_dev_paper{sfx}", f"{tg}thermal (paper power) ΔT_mean/Eq. 56 exact − 1 in full "
                   "contact: largest |deviation|",
                   float(np.nanmax(np.where(fullt, abs(A["th_paper_ratio"] - 1), np.nan))),
                   detail="the simulation runs hotter than the uniform estimate: the reversible "
                          "elastic power heats and cools sites strongly, and the convex τ(T) "
                          "raises the mean viscosity", digits=3),
-        C.finding("linearisation_max", "Eq. 56 linearised/exact − 1 in the full-contact range: "
+        C.finding(f"linearisation_max{sfx}", f"{tg}Eq. 56 linearised/exact − 1 in the full-contact range: "
                   "largest |deviation|",
                   float(np.nanmax(np.where(full, abs(A["lin_over_exact"] - 1), np.nan))),
                   digits=3),
-        C.finding("flash_over_mean_paper_min_v", "isothermal paper flash/Eq. 55 at the lowest v̄ "
+        C.finding(f"flash_over_mean_paper_min_v{sfx}", f"{tg}isothermal paper-power flash/Eq. 55 at the lowest v̄ "
                   "(full contact), smallest over H",
                   float(np.nanmin(np.nanmean(A["flash_paper_ratio"][:, 0, :], axis=-1))),
                   detail="reversible elastic power dominates the hottest site at small v̄",
                   digits=3),
-        C.finding("partial_iso_ratio_min", "isothermal ΔT_mean/Eq. 55 in partial contact: "
+        C.finding(f"partial_iso_ratio_min{sfx}", f"{tg}isothermal ΔT_mean/Eq. 55 in partial contact: "
                   "smallest mean", float(np.nanmin(np.where(~full, A["iso_paper_ratio"], np.nan))),
                   detail="the estimate parts: fewer sites dissipate", digits=3),
-        C.finding("thermal_failed_partial", "thermal (paper) excluded fraction in partial contact",
+        C.finding(f"thermal_failed_partial{sfx}", f"{tg}thermal (paper power) excluded fraction in partial contact",
                   float(np.nanmean(np.where(~full, A["th_paper_failed"], np.nan))), digits=3),
     ]
     # a representative full-contact chain state (H = 0.7, v̄ = 1, thermal, paper power)
     z = paper.profiles(0.7, 1)[0]
-    st = _solve(z, mat, 1.0, fb, False, "paper")
-    states = {"full_contact_H0.7_v1": C.chain_state(z, paper.DX, st, hurst=0.7, vbar=1.0, Fbar=fb,
-                                                      lambda_star=LAMBDA_STAR, power="paper",
-                                                      realisation=0)} if st is not None else {}
+    st = _solve(z, mat, 1.0, fb, False, "paper", scheme)
+    states = {f"full_contact_H0.7_v1{sfx}": C.chain_state(
+        z, paper.DX, st, hurst=0.7, vbar=1.0, Fbar=fb, lambda_star=LAMBDA_STAR, power="paper",
+        realisation=0, scheme=scheme)} if st is not None else {}
     rows = []
 
     def m(a):
@@ -188,7 +245,7 @@ def run(quick=False, *, workdir=None, workers=None):
     for i, H in enumerate(Hs):
         for j, vb in enumerate(vbs):
             fc = bool(full[i, j].all())
-            rows.append([H, vb, cf[i, j], "full" if fc else "partial", cols["B"][i, j],
+            rows.append([scheme, H, vb, cf[i, j], "full" if fc else "partial", cols["B"][i, j],
                          cols["iso_paper_ratio"][i, j], "1 ± 1e-10" if fc else "parts",
                          cols["th_paper_ratio"][i, j],
                          f"[{cols['th_paper_lo'][i, j]:.4g}, {cols['th_paper_hi'][i, j]:.4g}]"
@@ -197,60 +254,42 @@ def run(quick=False, *, workdir=None, workers=None):
                          cols["th_diss_ratio"][i, j], cols["lin_over_exact"][i, j],
                          cols["flash_paper_ratio"][i, j], cols["flash_diss_ratio"][i, j],
                          cols["th_paper_failed"][i, j]])
-    tab = C.table(f"Simulated/estimated ratios at F̄ = {fb:g}, λ* = {LAMBDA_STAR:g} W/(m K) "
-                  f"(means over {R} realisations) and the tolerance each meets",
-                  ["hurst", "vbar", "contact_fraction", "regime", "B", "iso_mean/Eq55",
-                   "tolerance_iso", "thermal_mean/Eq56exact", "tolerance_thermal(spread)",
-                   "thermal_dissipated_mean/Eq56exact", "Eq56lin/Eq56exact",
-                   "iso_flash_paper/Eq55", "iso_flash_dissipated/Eq55", "thermal_failed_fraction"],
-                  rows)
-    summary = (
-        f"Ratios of simulated to estimated temperatures over H and v̄ at F̄ = {fb:g} "
-        f"(λ* = {LAMBDA_STAR:g} W/(m K)). In full contact: the isothermal mean equals Eq. 55 to "
-        "rounding; the thermal mean sits inside the bracket set by its own site-to-site "
-        "viscosity spread around Eq. 56 (the spread, not the linearisation, is the larger "
-        "effect here); Eq. 56 linearised departs from exact as B grows. The flash temperature is "
-        "not estimated by Eq. 55: it is the hottest site, by a factor max s²/g² for the "
-        "dissipated power and far more for the paper power (reversible elastic part). In "
-        "partial contact the estimates part (fewer dissipating sites, ratio < 1), and the "
-        "paper-power thermal solve often finds no state near the target force (grazing sites; "
-        "excluded and counted).")
-    return C.finish({"name": NAME, "title": "Flash and mean temperatures vs the full-contact "
-                     "estimate", "quick": quick, "summary": summary,
-                     "parameters": {"Fbar": fb, "lambda_star": LAMBDA_STAR, "hurst": list(Hs),
-                                    "vbar": list(vbs), "realisations": R},
-                     "checks": checks, "findings": findings, "tables": {"ratios": tab},
-                     "data": {"ratios": data}, "states": states}, t0)
+    return {"data": data, "checks": checks, "findings": findings, "rows": rows,
+            "states": states, "Fbar": fb, "realisations": R, "hurst": Hs, "vbar": vbs}
 
 
 def plot(result, outdir):
     plt = C.pyplot()
-    d = result["data"]["ratios"]
-    v = d["vbar"].values
-    fig, axs = plt.subplots(1, 3, figsize=(14, 4.3), constrained_layout=True)
-    colors = plt.cm.viridis(np.linspace(0, 0.92, d.sizes["hurst"]))
-    for i, H in enumerate(d["hurst"].values):
-        s = d.isel(hurst=i).mean("realisation")
-        c = colors[i]
-        axs[0].plot(v, s["iso_paper_ratio"], "-o", color=c, ms=3, label=f"H = {H:g}")
-        axs[1].plot(v, s["th_paper_ratio"] - 1, "o", color=c, ms=4)
-        axs[1].fill_between(v, s["th_paper_lo"] - 1, s["th_paper_hi"] - 1, color=c, alpha=0.15)
-        axs[1].plot(v, s["lin_over_exact"] - 1, "--", color=c, lw=0.8)
-        axs[2].plot(v, s["flash_paper_ratio"], "-o", color=c, ms=3)
-        axs[2].plot(v, s["flash_diss_ratio"], ":s", color=c, ms=3)
-    axs[0].set(xscale="log", yscale="log", xlabel="v̄", ylabel="ΔT_mean / Eq. 55",
-               title="isothermal mean / Eq. 55 (=1 in full contact)")
-    axs[0].legend(fontsize=7)
-    axs[1].set(xscale="log", yscale="symlog", xlabel="v̄", ylabel="ratio − 1",
-               title="thermal/Eq. 56 exact − 1 (band: viscosity spread)\n"
-                     "dashed: Eq. 56 linearised/exact − 1")
-    axs[1].set_yscale("symlog", linthresh=1e-6)
-    axs[2].set(xscale="log", yscale="log", xlabel="v̄", ylabel="ΔT_flash / Eq. 55",
-               title="isothermal flash / Eq. 55 (o: paper, s: dissipated)")
+    fig, axs = plt.subplots(2, 3, figsize=(14, 8.2), constrained_layout=True)
+    for row, scheme in enumerate(C.SCHEMES):
+        d = result["data"]["ratios" + C.suffix(scheme)]
+        v = d["vbar"].values
+        colors = plt.cm.viridis(np.linspace(0, 0.92, d.sizes["hurst"]))
+        for i, H in enumerate(d["hurst"].values):
+            s = d.isel(hurst=i).mean("realisation")
+            c = colors[i]
+            axs[row, 0].plot(v, s["iso_paper_ratio"], "-o", color=c, ms=3, label=f"H = {H:g}")
+            axs[row, 1].plot(v, s["th_paper_ratio"] - 1, "o", color=c, ms=4)
+            axs[row, 1].fill_between(v, s["th_paper_lo"] - 1, s["th_paper_hi"] - 1, color=c,
+                                     alpha=0.15)
+            axs[row, 1].plot(v, s["lin_over_exact"] - 1, "--", color=c, lw=0.8)
+            axs[row, 2].plot(v, s["flash_paper_ratio"], "-o", color=c, ms=3)
+            axs[row, 2].plot(v, s["flash_diss_ratio"], ":s", color=c, ms=3)
+        tg = f"[{scheme}] "
+        axs[row, 0].set(xscale="log", yscale="log", xlabel="v̄", ylabel="ΔT_mean / Eq. 55",
+                        title=tg + "isothermal mean / Eq. 55 (=1 in full contact)")
+        axs[row, 0].legend(fontsize=7)
+        axs[row, 1].set(xscale="log", xlabel="v̄", ylabel="ratio − 1",
+                        title=tg + "thermal/Eq. 56 exact − 1 (band: viscosity spread)\n"
+                                   "dashed: Eq. 56 linearised/exact − 1")
+        axs[row, 1].set_yscale("symlog", linthresh=1e-6)
+        axs[row, 2].set(xscale="log", yscale="log", xlabel="v̄", ylabel="ΔT_flash / Eq. 55",
+                        title=tg + "isothermal flash / Eq. 55\n(o: paper power, s: dissipated)")
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
-    return [{"file": str(p), "caption": "Simulated over estimated temperatures: isothermal mean "
-             "vs Eq. 55 (left), thermal mean vs Eq. 56 with the site-viscosity bracket and the "
-             "linearisation error (middle), flash vs Eq. 55 (right)."}]
+    return [{"file": str(p), "caption": "Simulated over estimated temperatures, [paper] scheme "
+             "(top) and [continuum] scheme (bottom): isothermal mean vs Eq. 55 (left), thermal "
+             "mean vs Eq. 56 with the site-viscosity bracket and the linearisation error "
+             "(middle), flash vs Eq. 55 (right)."}]
 
 
 def main(argv=None):

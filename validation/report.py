@@ -60,6 +60,11 @@ from . import _common as C
 
 #: headline verdicts in first-screen order: (script, check or finding name)
 HEADLINE = (
+    ("check_continuum", "energy_balance"),
+    ("check_continuum", "no_excluded_solve"),
+    ("check_continuum", "beyond_excluded"),
+    ("check_discretisation", "vbar_within5_mu_thermal"),
+    ("check_coupling", "beta_T_rough_max"),
     ("fig5_mean_temperature", "isothermal_eq55"),
     ("fig5_mean_temperature", "v2_slope"),
     ("check_full_contact", "thermal_eq56_paper"),
@@ -67,21 +72,30 @@ HEADLINE = (
     ("check_fem_winkler", "pe_5pct"),
     ("check_fem_winkler", "vbar_max_single_site"),
     ("check_thermal_friction", "mu_drop_headline"),
+    ("check_thermal_friction", "mu_drop_headline_continuum"),
     ("check_collapse", "collapse"),
     ("check_power_models", "residual_paper_mean"),
     ("check_power_models", "residual_dissipated_mean"),
     ("fig8_exponents", "max_diff_all"),
     ("fig6_flash_map", "flash_max_reliable"),
+    ("fig6_flash_map", "flash_max_reliable_continuum"),
     ("fig5_mean_temperature", "partial_slope_range"),
 )
 
+SCHEME_NOTE = (
+    "Every number is tagged with the discretisation it comes from: [paper] is the paper's site "
+    "scheme (PHYSICS §2: contact decided at the sites; the reproduction), [continuum] the "
+    "continuum-consistent scheme (PHYSICS §8: the same chain solved exactly between the sites "
+    "on the piecewise-linear profile; identical to [paper] in full contact). Figures show both, "
+    "side by side (maps) or overlaid (curves); tables carry a scheme column.")
+
 KNOWN_BEHAVIOUR = (
-    "Force jumps (PHYSICS §2): a site behind a contact starts touching with a finite force, so "
+    "[paper] scheme only — force jumps (PHYSICS §2): a site behind a contact starts touching with a finite force, so "
     "a force-controlled target can fall inside a jump, mostly at small v̄ (≤ 0.1) and small F̄ "
     "(≤ 0.5), in up to ~10 % of the realisations there. The solver returns the jump's state "
     "flagged (converged = False, status force_jump) with its force residual (below ~1 % here). "
     "Such states are kept in the means and counted per point.",
-    "Thermal force jumps (thermal solve): at a grazing site the contact status can flip with "
+    "[paper] scheme only — thermal force jumps (thermal solve): at a grazing site the contact status can flip with "
     "the site's own temperature, so between two self-consistent states there is a window of "
     "indentations without one. With the paper power model an unloading site in contact is "
     "cooled by the reversible elastic power while the same site free is heated, which makes "
@@ -94,6 +108,14 @@ KNOWN_BEHAVIOUR = (
     "solves (together with any solve without a state at all) are counted at every point. "
     "Where many are excluded the mean of the rest is biased (the hottest realisations are "
     "excluded most). The dissipated power model (every p ≥ 0) has far fewer such windows.",
+    "[continuum] scheme: no force jumps and no thermal force jumps (every target force is met); "
+    "its solves fail only at extreme heating, where the force iteration hits its limit "
+    "(status iteration_limit): Fig. 5 at v̄ ≥ 100 for H ≤ 0 (ΔT/T0 of 10-100) and the "
+    "strongest coupling of the Λ study; counted and reproduced in the continuum section.",
+    "Discretisation: at small v̄ the [paper] scheme's friction and contacts are a site "
+    "artefact (the continuum scheme is their dx → 0 limit, see the Discretisation section); "
+    "temperatures are per site in both schemes, so flash temperatures of contacts narrower than "
+    "a site depend on dx in both.",
     "Eq. 58 (the paper's exponent fits) was read from a garbled text and its fit ranges are "
     "not stated: differences from it are reported, not judged.",
 )
@@ -482,22 +504,29 @@ def build_report(out, *, quick=True, workers=None, only=None, log=None):
             "checks_failed": nfail, "wall_s": wall, "results": results}
 
 
+_COUNTS = ("solves", "failed", "off_target", "force_jump", "exceptions")
+
+
 def _failure_totals(sweep_dir):
-    """Totals over every raw sweep: solves, failed, force-jump, solver exceptions."""
+    """Totals over every raw sweep (and per scheme, ``by_scheme``): solves, failed,
+    force-jump, solver exceptions."""
     from mdrflash.sweep import open_results
-    tot = {"solves": 0, "failed": 0, "off_target": 0, "force_jump": 0, "exceptions": 0,
-           "files": [], "compute_s": 0.0}
+    tot = {**{k: 0 for k in _COUNTS}, "files": [], "compute_s": 0.0, "by_scheme": {}}
     for p in sorted(Path(sweep_dir).glob("*.nc")):
         ds = open_results(p)
         try:  # wall time of the run that computed the sweep (recorded in the file)
             tot["compute_s"] += float(json.loads(ds.attrs["provenance"])["timings"]["wall_s"])
         except (KeyError, TypeError, ValueError):
             tot["compute_s"] += float(ds.attrs.get("seconds", 0.0))
-        tot["solves"] += int(ds["converged"].size)
-        tot["failed"] += int(C.failed(ds).sum())
-        tot["off_target"] += int(C.off_target(ds).sum())
-        tot["force_jump"] += int(C.jump(ds).sum())
-        tot["exceptions"] += int((ds["status"] == Status.EXCEPTION).sum())
+        n = {"solves": int(ds["converged"].size), "failed": int(C.failed(ds).sum()),
+             "off_target": int(C.off_target(ds).sum()), "force_jump": int(C.jump(ds).sum()),
+             "exceptions": int((ds["status"] == Status.EXCEPTION).sum())}
+        per = tot["by_scheme"].setdefault(C.scheme_of(ds), {**{k: 0 for k in _COUNTS},
+                                                            "files": 0})
+        for k, v in n.items():
+            tot[k] += v
+            per[k] += v
+        per["files"] += 1
         tot["files"].append(p.name)
     return tot
 
@@ -536,22 +565,29 @@ def report_blocks(sections, rows, prov, failures, quick, wall, out):
         f"reproduced with the Kelvin MDR chain of PHYSICS.md. {len(checks) - len(failed)} of "
         f"{len(checks)} checks pass"
         + (f"; FAILED: {', '.join(r.ref for r in failed)}" if failed else "") + "."))
+    B.append(Paragraph(SCHEME_NOTE))
     B.append(Heading("Headline verdicts"))
     B.append(Table(("Check", "Value", "Criterion (tolerance) / unit", "Verdict", "Detail", "Ref"),
                    tuple((r.label, r.shown_value, r.tolerance_text, r.verdict, r.detail, r.ref)
                          for r in headline_rows(rows))))
-    fr = failures["failed"] / failures["solves"] if failures["solves"] else float("nan")
     tol = f"{100 * USABLE_FORCE_RTOL:g} %"
+    parts = []
+    for scheme, t in sorted(failures["by_scheme"].items(),
+                            key=lambda kv: (C.SCHEMES + (kv[0],)).index(kv[0])):
+        fr = t["failed"] / t["solves"] if t["solves"] else float("nan")
+        parts.append(
+            f"[{scheme}] {t['solves']} solves in {t['files']} sweeps; excluded from the means "
+            f"(counted and shown per point): {t['failed']} ({100 * fr:.2f} %), of which "
+            f"{t['off_target']} flagged states more than {tol} off the target force and "
+            f"{t['failed'] - t['off_target']} without a state; flagged jump states kept "
+            f"(within {tol}): {t['force_jump']}"
+            + (f"; solver exceptions (recorded as failed, see Limitations): {t['exceptions']}"
+               if t["exceptions"] else ""))
     B.append(Paragraph(
-        f"Solves over all sweeps: {failures['solves']}; excluded from the means (counted and "
-        f"shown per point): {failures['failed']} ({100 * fr:.2f} %), of which "
-        f"{failures['off_target']} flagged states more than {tol} off the target force and "
-        f"{failures['failed'] - failures['off_target']} without a state; flagged jump states "
-        f"kept (within {tol}): {failures['force_jump']}"
-        + (f"; solver exceptions (recorded as failed, see Limitations): "
-           f"{failures['exceptions']}" if failures["exceptions"] else "")
+        "Sweep solves per scheme: " + ". ".join(parts)
         + f". The {len(failures['files'])} sweeps took {failures['compute_s']:.0f} s to "
-          "compute (as recorded in their files; a rerun reuses them)."))
+          "compute (as recorded in their files; a rerun reuses them). Scripts that solve "
+          "directly (full-contact, collapse, discretisation checks) count their own."))
     limitations, prov_title = "Known behaviour and limitations", "Provenance"
     B.append(Heading("Contents"))
     B.append(BulletList(tuple(link(res["title"], f"#{slug(res['title'])}")
