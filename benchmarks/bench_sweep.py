@@ -22,9 +22,15 @@ Three measurements, all through the real engine (:func:`mdrflash.sweep.run_sweep
 Times are wall-clock; CPU times are printed too (they are less sensitive to other load on
 the machine, which the load average before and after shows).
 
+``--scheme continuum`` runs the same set with the continuum-consistent scheme (PHYSICS §8;
+issue 10: wall time on 2 workers, and the count of solves that are not self-consistent at
+their target force, target 0). With ``--scheme both`` the paper and continuum sets are
+measured one after the other and their ratio printed.
+
 Usage::
 
     python benchmarks/bench_sweep.py            # ~1.5 min
+    python benchmarks/bench_sweep.py --scheme both --full   # both schemes, full sets
     python benchmarks/bench_sweep.py --quick    # ~15 s smoke run (2 realisations, 8 x 50)
     python benchmarks/bench_sweep.py --full     # also run the whole set with 2 workers (~1.5 min)
     python benchmarks/bench_sweep.py --json     # one JSON object on stdout
@@ -57,12 +63,12 @@ def subset(configs, n_points, realisations):
     return out, len(pts)
 
 
-def _warm(seconds):
+def _warm(seconds, scheme="paper"):
     """Pool warm-up task: load the solver (numba cache) and hold the worker a moment so that
     every worker of the pool gets one."""
     from mdrflash.paper import paper_sweeps
     from mdrflash.sweep import solve_chunk
-    cfg = paper_sweeps(realisations=1, n=64)[0]
+    cfg = paper_sweeps(realisations=1, n=64, scheme=scheme)[0]
     _, params = next(cfg.points())
     solve_chunk(params, 0, 1)
     time.sleep(seconds)
@@ -70,15 +76,16 @@ def _warm(seconds):
 
 
 def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(1, 2),
-        repeat=2):
-    """Run the benchmark and return its numbers as a dict (see the module docstring)."""
+        repeat=2, scheme="paper"):
+    """Run the benchmark of ``scheme``'s full set and return its numbers as a dict (see the
+    module docstring)."""
     from mdrflash import paper as P
     from mdrflash.provenance import provenance
     from mdrflash.sweep import run_sweeps, status_counts
-    paper = P.paper_sweeps()
+    paper = P.paper_sweeps(scheme=scheme)
     n_total = sum(c.n_points for c in paper)
     R = P.REALISATIONS
-    res = {"n": P.N, "points_full_set": n_total, "solves_full_set": n_total * R,
+    res = {"scheme": scheme, "n": P.N, "points_full_set": n_total, "solves_full_set": n_total * R,
            "cpu_count": os.cpu_count(), "load_avg_before": os.getloadavg()}
     # warm the numba cache in this process (a first run after a kernel edit compiles)
     run_sweeps([dataclasses.replace(paper[0], realisations=2, hurst=(0.7,), vbar=(1.0,),
@@ -116,7 +123,7 @@ def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(
         for w in workers:        # interleaved repeats; the fastest of each is kept
             t = time.perf_counter()
             ex = ProcessPoolExecutor(w, mp_context=ctx)
-            list(ex.map(_warm, [0.3] * w))   # every worker started, kernels loaded
+            list(ex.map(_warm, [0.3] * w, [scheme] * w))   # every worker started, kernels loaded
             startup = time.perf_counter() - t
             try:
                 t = time.perf_counter()
@@ -151,7 +158,7 @@ def run(quick=False, full=False, n_points=None, map_realisations=None, workers=(
         res["full_set_status_counts"] = counts
     res["load_avg_after"] = os.getloadavg()
     res["provenance"] = provenance({"quick": quick, "full": full, "n_points": n_points,
-                                    "repeat": repeat,
+                                    "repeat": repeat, "scheme": scheme,
                                     "map_realisations": r_map})
     return res
 
@@ -165,14 +172,34 @@ def main(argv=None):
                    help="realisations per point of the cost map (default 10)")
     p.add_argument("--repeat", type=int, default=2,
                    help="timed runs per worker count, interleaved; the fastest counts")
+    p.add_argument("--scheme", choices=("paper", "continuum", "both"), default="paper",
+                   help="discretisation of the set (both: paper, then continuum, and the ratio)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     a = p.parse_args(argv)
-    res = run(quick=a.quick, full=a.full, n_points=a.points, map_realisations=a.map_realisations,
-              repeat=a.repeat)
+    schemes = ("paper", "continuum") if a.scheme == "both" else (a.scheme,)
+    out = {}
+    for scheme in schemes:
+        out[scheme] = run(quick=a.quick, full=a.full, n_points=a.points,
+                          map_realisations=a.map_realisations, repeat=a.repeat, scheme=scheme)
+        if not a.json:
+            report(out[scheme])
+    if len(out) == 2:
+        ratio = {k: out["continuum"][k] / out["paper"][k]
+                 for k in ("serial_full_s", "serial_full_cpu_s", "projected_full_s")}
+        if "full_set_measured_s" in out["paper"]:
+            ratio["full_set_measured_s"] = (out["continuum"]["full_set_measured_s"]
+                                            / out["paper"]["full_set_measured_s"])
+        out["ratio_continuum_over_paper"] = ratio
+        if not a.json:
+            print("continuum / paper: " + ", ".join(f"{k} {v:.2f}" for k, v in ratio.items()))
     if a.json:
-        print(json.dumps(res))
-        return 0
-    print(f"paper set: {res['points_full_set']} points x "
+        print(json.dumps(out if len(schemes) > 1 else out[schemes[0]]))
+    return 0
+
+
+def report(res):
+    """Print one run's numbers."""
+    print(f"[{res['scheme']} scheme] paper set: {res['points_full_set']} points x "
           f"{res['solves_full_set'] // res['points_full_set']} realisations = "
           f"{res['solves_full_set']} thermal solves at n = {res['n']} "
           f"(load average before {res['load_avg_before'][0]:.2f})")
@@ -204,7 +231,6 @@ def main(argv=None):
               f"({res['full_set_nonconverged']} of {res['solves_full_set']} not converged; "
               f"solves per status {res['full_set_status_counts']})")
     print(f"(load average after {res['load_avg_after'][0]:.2f})")
-    return 0
 
 
 if __name__ == "__main__":

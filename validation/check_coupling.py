@@ -15,9 +15,10 @@ the quick report runs Λ → 0, 1/3 and 10/3 at the H of
 paper set's 200 realisations at Λ = 1/3, :data:`mdrflash.paper.COUPLING_REALISATIONS` at the
 others in the full report; the quick report's cut sizes in the quick one), fitted exactly as
 Fig. 8 (:func:`.fig8_exponents.exponents`: whole ranges, least squares of the log mean over
-usable realisations, bootstrap over realisations). Excluded solves are counted per Λ and
-scheme: at strong coupling the rough surfaces at v̄ = 10 have no steady state at all
-(thermal runaway: no positive self-consistent temperature).
+usable realisations, bootstrap over realisations), every coupling on the same realisations
+0 .. R−1 (R the smallest count, so the paper set's Λ uses the first R of Fig. 7's 200: the
+differences between couplings are then the coupling's, not the sampling's). Excluded solves
+are counted per Λ and scheme: the fits rest on the realisations that have a state.
 """
 
 import time
@@ -75,12 +76,16 @@ def run(quick=False, *, workdir=None, workers=None):
     labels = [lb for lb, _ in cps]
     lam = np.array([x for _, x in cps])
     fits, excluded, params = {}, {}, {}
+    n_real = None
     for scheme in C.SCHEMES:
         cfgs = configs(quick, scheme)
+        # every coupling on the same realisations 0 .. R-1 (paired: the differences between
+        # couplings are the coupling's, not the sampling's)
+        n_real = min(c.realisations for pair in cfgs.values() for c in pair.values())
         per = []
         for label in labels:
-            sw = {k: C.sweep(c, workdir=workdir, workers=workers)
-                  for k, c in cfgs[label].items()}
+            sw = {k: C.sweep(c, workdir=workdir, workers=workers).isel(
+                realisation=slice(0, n_real)) for k, c in cfgs[label].items()}
             ex = exponents(sw, n_boot)
             vc = sw["vbar_cut"].isel(Fbar=0)
             ex["flash_max"] = (vc["dT_flash"] / paper.T0).where(C.usable(vc)).max(
@@ -96,7 +101,7 @@ def run(quick=False, *, workdir=None, workers=None):
             Lambda=("Lambda", lam, {"long_name": "thermal coupling G h^2/(lambda* tau0 T0); 0: "
                                                  "isothermal limit"}),
             coupling=("Lambda", labels))
-        fits[scheme].attrs = {"scheme": scheme, "n_boot": n_boot,
+        fits[scheme].attrs = {"scheme": scheme, "n_boot": n_boot, "realisations": n_real,
                               "Lambda_0": "isothermal solve: the Λ → 0 limit of the exponents"}
     H = fits["paper"]["hurst"].values
     rough = H <= 0.0
@@ -170,22 +175,33 @@ def run(quick=False, *, workdir=None, workers=None):
                   "limit); fits as Fig. 8", ["scheme", "coupling", "Lambda", "exponent", "hurst",
                                              "fit", "err", "rms_log_residual",
                                              "omitted_fraction"], rows)
+    trend = []
+    for scheme in C.SCHEMES:
+        bt = fits[scheme]["beta_T_exponent"].values[:, rough]
+        lo, hi = float(np.nanmean(bt[0])), float(np.nanmean(bt[-1]))
+        trend.append(f"[{scheme}] {lo:.3g} at Λ → 0 and {hi:.3g} at Λ = {lam.max():.3g} "
+                     f"({'rises' if hi > lo else 'falls'} with Λ)")
+    dN = max(float(np.nanmax(np.abs(fits[s][f"{k}_exponent"].values
+                                    - fits[s][f"{k}_exponent"].values[:1])))
+             for s in C.SCHEMES for k in ("alpha_N", "beta_N"))
+    strong = [(s, *excluded[(s, labels[-1])]) for s in C.SCHEMES]
     summary = (
         "The four exponents of Fig. 8 refitted at several thermal couplings Λ = G h²/(λ* τ0 T0), "
         "from the isothermal limit (Λ → 0) through the paper set's Λ = 1/3 to Λ = "
-        f"{lam.max():.3g}, for both schemes. The flash temperature's velocity exponent at rough "
-        "surfaces (H ≤ 0) grows with Λ (self-heating softens the hottest sites less than it "
-        "heats them) and the contact exponents barely move. Largest β_T at H ≤ 0: "
+        f"{lam.max():.3g}, for both schemes, every coupling on the same {n_real} realisations "
+        "(paired; at the paper set's Λ the first of Fig. 7's). The flash temperature's velocity exponent at rough "
+        "surfaces (H ≤ 0, mean over those H): " + "; ".join(trend) + ". The contact exponents "
+        f"move by at most {dN:.2g} over the couplings. Largest β_T at H ≤ 0: "
         f"{best[0]:.3g} ± {best[1]:.2g} ([{best[2]}], {_lam_text(best[3], lam[labels.index(best[3])])}, "
         f"H = {best[4]:g}), so the paper's β_T ≈ {PAPER_BETA_T:g} is "
         + ("reached" if gives else "not reached") + " by any of these couplings with either "
-        "scheme. At the strongest coupling many rough-surface solves at v̄ ≳ 3 have no steady "
-        "state (thermal runaway), excluded and counted per Λ and scheme below; the fits then "
-        "rest on the realisations that have one.")
+        f"scheme. Excluded solves at the strongest coupling: "
+        + ", ".join(f"[{s}] {n} of {m}" for s, n, m in strong)
+        + " (counted per Λ and scheme below; the fits rest on the realisations with a state).")
     return C.finish({"name": NAME, "title": "Fig. 8's exponents against the thermal coupling Λ",
                      "quick": quick, "summary": summary,
                      "parameters": {"couplings": [[lb, float(x)] for lb, x in cps],
-                                    "n_boot": n_boot, "sweeps": params,
+                                    "n_boot": n_boot, "realisations": n_real, "sweeps": params,
                                     "paper_beta_T": PAPER_BETA_T, "close": BETA_T_CLOSE},
                      "checks": checks, "findings": findings, "tables": {"exponents": tab},
                      "data": {"exponents": fits["paper"],

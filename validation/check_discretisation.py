@@ -38,6 +38,7 @@ import time
 import numpy as np
 
 from mdrflash import paper
+from mdrflash.status import Status
 
 from . import _common as C
 
@@ -451,21 +452,56 @@ def run(quick=False, *, workdir=None, workers=None):
                 "reference": "continuum r = 1 where invariant, else Richardson extrapolation "
                 "of the continuum from r = 4, 8 (order from r = 2, 4, 8) where it converges "
                 "monotonically, else the continuum at r = 8 with its uncertainty"}
-    th_mu = next(f for f in findings if f["name"] == "vbar_within5_mu_thermal")["value"]
+    th = {sv: next(f for f in findings if f["name"] == f"vbar_within5_mu_{sv}")
+          for sv in SOLVES}
+    grow = {}
+    for sv in SOLVES:
+        unc = an["dT_flash_uncertainty"].sel(solve=sv).transpose("hurst", ...).values
+        hs = an["hurst"].values
+        grow[sv] = {sign: (int(np.isinf(unc[sel]).sum()), int(unc[sel].size))
+                    for sign, sel in (("rough", hs < 0), ("smooth", hs > 0))}
+    lc = an["contact_paper_error"].sel(solve="isothermal", r=1)
+    rough = lc["hurst"] < 0
+    fail_c = ~ds["usable"].sel(scheme="continuum")
+    first = None
+    if bool(fail_c.any()):
+        idx = np.argwhere(fail_c.values)[0]
+        pt = {d: fail_c[d].values[i] for d, i in zip(fail_c.dims, idx)}
+        first = (f"H = {pt['hurst']:g}, realisation {int(pt['realisation'])}, v̄ = "
+                 f"{pt['vbar']:g}, F̄ = {pt['Fbar']:g}, r = {int(pt['r'])}, {pt['solve']} "
+                 f"(status {Status(int(ds['status'].sel(scheme='continuum', **pt))).label})")
+    findings.append(C.finding(
+        "continuum_failures", "[continuum] solves of the study without a state (count)",
+        nfail["continuum"], digits=3,
+        detail=(f"first: {first}; reproducer at r = 1: mdrflash.slide(paper.profiles(H, "
+                "realisation + 1)[realisation], paper.DX, paper.material(), vbar=v̄, Fbar=F̄, "
+                "isothermal=False, scheme='continuum', strict=False)" if first else "none")))
     summary = (
         f"The paper's profile (n = 5000) resampled linearly at dx/r, r = {', '.join(map(str, Rf))} "
-        f"(same v0, G, η0, F_N, λ*), {R} realisations at H ∈ {{{', '.join(f'{h:g}' for h in H)}}}, "
-        f"{len(V)} v̄ and {len(F)} F̄, both schemes, isothermal and thermal. The continuum's "
-        f"isothermal state is the same at every r (max relative change {dev:.2g}): it is the "
-        "dx → 0 limit the paper scheme converges to (observed order in the findings). The paper "
-        "scheme's friction and contact length at small v̄ are a discretisation artefact: its μ "
-        f"is within {100 * WITHIN:g} % of the limit only above v̄ ≈ {th_mu:.2g} (thermal, worst "
-        "H and F̄; per H and F̄ in the table). Temperatures are not refinement-invariant in "
-        "either scheme (one temperature per segment): the flash temperature of narrow contacts "
-        "grows with r until the segment is shorter than the contact, so at rough surfaces "
-        "(H < 0) no dx → 0 limit of ΔT_flash is resolved at r = 8 and the paper's flash numbers "
-        "there depend on the resolution itself. The last table refits Eq. 57's exponents on the "
-        "paper's r = 1 numbers and on the limits: what moves is listed in the findings.")
+        f"(same v0, G, η0, F_N, λ*), {R} realisation(s) at H ∈ "
+        f"{{{', '.join(f'{h:g}' for h in H)}}}, {len(V)} v̄ and {len(F)} F̄, both schemes, "
+        f"isothermal and thermal. The continuum's isothermal state is the same at every r (max "
+        f"relative change {dev:.2g}): it is the dx → 0 limit the paper scheme converges to "
+        "(observed orders in the findings). The paper scheme's friction at small v̄ is a "
+        f"discretisation artefact: its isothermal μ is within {100 * WITHIN:g} % of the limit "
+        f"from v̄ ≈ {th['isothermal']['value']:.2g} on (the worst H and F̄), the thermal one "
+        f"from v̄ ≈ {th['thermal']['value']:.2g} where it gets there at all ("
+        + ("; ".join(agg[("thermal", "mu")]["never"]) + ": never within at v̄ ≤ "
+           f"{V[-1]:g}" if agg[("thermal", "mu")]["never"] else "every (H, F̄) gets there")
+        + "). The contact length is the other way round: the paper "
+        "counts a whole site per contact, so at rough surfaces its isothermal L_c/L is "
+        f"{float(lc.where(rough).isel(vbar=0).min()) + 1:.3g}–"
+        f"{float(lc.where(rough).isel(vbar=0).max()) + 1:.3g}× the limit at the smallest v̄ and "
+        f"{float(lc.where(rough).isel(vbar=-1).min()) + 1:.3g}–"
+        f"{float(lc.where(rough).isel(vbar=-1).max()) + 1:.3g}× at the largest (over F̄), worst "
+        "at high v̄ where the contacts shrink to the peaks. Temperatures are not "
+        "refinement-invariant in either scheme (one temperature per segment): the flash of a "
+        "contact narrower than the refined segment grows with r, so the ΔT_flash limit is not "
+        f"resolved at r = 8 at {grow['thermal']['rough'][0]} of {grow['thermal']['rough'][1]} "
+        f"thermal points with H < 0 (and {grow['thermal']['smooth'][0]} of "
+        f"{grow['thermal']['smooth'][1]} with H > 0); there the paper's flash numbers depend on "
+        "the resolution itself. The exponents table refits Eq. 57 on the paper's r = 1 numbers "
+        "and on the limits: what moves is listed in the findings.")
     return C.finish({"name": NAME, "title": "Discretisation — the paper scheme against its "
                      "dx → 0 limit", "quick": quick, "summary": summary,
                      "parameters": {"hurst": list(H), "vbar": list(V), "Fbar": list(F),

@@ -146,6 +146,8 @@ def run(quick=False, *, workdir=None, workers=None):
                 power="paper", realisation=k, scheme=scheme)
     (mp, wp), (mc, wc) = parts["paper"]["max"], parts["continuum"]["max"]
     nall = next(f for f in findings if f["name"] == "all_failed_points")["value"]
+    nall_c = next(f for f in findings if f["name"] == "all_failed_points_continuum")["value"]
+    fc_all = float(C.failed(parts["continuum"]["ds"]).mean())
     summary = (
         "Mean flash temperature ΔT_flash/T0 over v̄ × F̄ at H = 0.7 (same sweeps as Fig. 4), "
         "both schemes side by side (columns, one colour scale). The largest mean is "
@@ -156,8 +158,12 @@ def run(quick=False, *, workdir=None, workers=None):
         f"temperature) and the nearest state is far off target (> {100 * USABLE_FORCE_RTOL:g} %); "
         f"these are excluded and counted (bottom panels; {nall} point(s) with every realisation "
         "excluded), and the mean of the rest is biased there (the hottest realisations are "
-        "excluded most). The continuum scheme has a self-consistent state at every point, so its "
-        "map is complete and unbiased. With the paper power model the hottest site is often a "
+        "excluded most). " + (
+            "The continuum scheme has a self-consistent state in every solve of the map, so its "
+            "map is complete and unbiased. " if nall_c == 0 and fc_all == 0 else
+            f"The continuum scheme excludes {100 * fc_all:.3g} % of the map's solves "
+            f"({nall_c} point(s) with every realisation excluded). ")
+        + "With the paper power model the hottest site is often a "
         "loaded site whose power includes the reversible elastic part f·Δw/dt, not only the "
         "damper's dissipation (see the power-model check).")
     return C.finish({"name": NAME, "title": "Fig. 6 — flash temperature map", "quick": quick,

@@ -161,9 +161,10 @@ def run(quick=False, *, workdir=None, workers=None):
         "does). Contacts grow with load and, at F̄ = 0.5, stay nearly constant with velocity "
         "until the elastomer stops relaxing between asperities. Smooth surfaces (H ≥ 1) touch "
         "in one long-wave contact per period; rough ones (H ≤ 0) in many single-site contacts "
-        "that heat strongly; there, at small v̄, the paper scheme's contact length is several "
-        "times the continuum's (a contact site counts dx, the continuum contact part is ~v̄ dx "
-        f"long). Thermal solves excluded: [paper] {100 * fp:.3g} %, [continuum] "
+        "that heat strongly; there the paper scheme's contact length is up to "
+        f"{float(rv.isel(vbar=0).max()):.3g}× the continuum's at v̄ = {float(rv['vbar'][0]):g} "
+        "(paired; a contact site counts a whole dx, the continuum's contact parts at rough "
+        f"peaks are shorter). Thermal solves excluded: [paper] {100 * fp:.3g} %, [continuum] "
         f"{100 * fc:.3g} % (no state within {100 * USABLE_FORCE_RTOL:g} % of the target force; "
         "excluded from the means and counted per point, table).")
     return C.finish({"name": NAME, "title": "Fig. 7 — contacts and flash temperature along the "
