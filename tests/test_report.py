@@ -203,7 +203,8 @@ def test_continuum_numbers_recomputed_from_data(report_dir, checks):
 def test_referenced_files_exist(report_dir):
     out, _ = report_dir
     md = (out / "report.md").read_text()
-    imgs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    # alt texts may hold escaped brackets ("\[paper\]")
+    imgs = re.findall(r"!\[(?:\\.|[^\]\\])*\]\(([^)]+)\)", md)
     assert len(imgs) >= 16
     for p in imgs:
         assert (out / p).is_file(), p

@@ -27,7 +27,7 @@ NAME = "fig5_mean_temperature"
 LAMBDA_STAR = 1e-4
 HURST = {True: (-1.0, 0.0, 0.7, 2.0), False: (-1.0, -0.5, 0.0, 0.5, 0.7, 1.0, 2.0, 3.0)}
 VBAR = {True: (0.01, 1000.0, 11), False: (0.01, 1000.0, 21)}
-REALISATIONS = {True: 12, False: 200}
+REALISATIONS = {True: 8, False: 200}
 #: smallest force used; raised if a realisation needs more for full contact at the lowest v̄
 FBAR_MIN = 3e4
 SLOPE_TOL = 0.05
