@@ -195,7 +195,7 @@ def run(quick=False, *, workdir=None, workers=None):
         f"{best[0]:.3g} ± {best[1]:.2g} ([{best[2]}], {_lam_text(best[3], lam[labels.index(best[3])])}, "
         f"H = {best[4]:g}), so the paper's β_T ≈ {PAPER_BETA_T:g} is "
         + ("reached" if gives else "not reached") + " by any of these couplings with either "
-        f"scheme. Excluded solves at the strongest coupling: "
+        "scheme. Excluded solves at the strongest coupling: "
         + ", ".join(f"[{s}] {n} of {m}" for s, n, m in strong)
         + " (counted per Λ and scheme below; the fits rest on the realisations with a state).")
     return C.finish({"name": NAME, "title": "Fig. 8's exponents against the thermal coupling Λ",

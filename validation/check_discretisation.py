@@ -522,7 +522,6 @@ def plot(result, outdir):
     V = an["vbar"].values
     F = an["Fbar"].values
     figs = []
-    colors = plt.cm.viridis(np.linspace(0, 0.9, len(F)))
     # 1. error of the paper's r = 1 numbers against the limit, vs v̄
     fig, axs = plt.subplots(len(SOLVES), len(OBS), figsize=(4.0 * len(OBS), 7.6),
                             squeeze=False, constrained_layout=True)
@@ -549,7 +548,6 @@ def plot(result, outdir):
                  "paper number (every realisation excluded)."})
     # 2. refinement curves at a few points: value(r)/limit for both schemes
     from matplotlib.ticker import NullLocator
-    ds = result["data"]["solves"]
     pts = [(h, V[0], F[0]) for h in H] + [(h, 1.0 if 1.0 in V else V[len(V) // 2], F[-1])
                                           for h in H]
     fig, axs = plt.subplots(2, len(OBS), figsize=(4.2 * len(OBS), 7.5), squeeze=False,
