@@ -51,7 +51,7 @@ def configs(quick, scheme="paper"):
 
 
 def full_contact_energy(quick, scheme, workdir, workers):
-    """Worst |energy residual| in full contact over Fig. 5's sweeps of ``scheme``: where well
+    """Worst absolute energy residual in full contact over Fig. 5's sweeps of ``scheme``: where well
     conditioned (κ <= KAPPA_MAX), and normalised by its rounding bound everywhere."""
     from . import fig5_mean_temperature as F5
     worst, worst_all, n_full = 0.0, 0.0, 0
