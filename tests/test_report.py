@@ -83,7 +83,7 @@ def test_solve_counts_per_scheme(report_dir):
 def test_quick_wall_time(report_dir):
     out, _ = report_dir
     prov = json.loads((out / "provenance.json").read_text())
-    # the quick budget is 3 min on 2 cores (measured unloaded, see validation/README_report.md);
+    # the quick budget is 3 min on 2 cores (the run's wall time is in its provenance);
     # here only a loose bound that also holds on a busy machine
     assert prov["timings"]["wall_s"] < 600.0
 

@@ -75,7 +75,7 @@ def test_fem_fed_with_chain_contact_heat_returns_t3_at_rest(hurst, power):
         assert r.mean_temperature == pytest.approx(w["mean_dT"], rel=5e-3)  # measured <= 0.23 % (52 contacts)
         # the maximum sits on a cusp of T3 (a step edge of the piecewise-constant heat), where P1
         # converges slowly: measured <= 2.6 % over 52 contacts on the default aligned mesh, 1.1 %
-        # with base_cells=56 (the 0.5 % is not met for the maximum; see README_fem.md)
+        # with base_cells=56 (the 0.5 % is not met for the maximum: the report's check_fem_state states it)
         assert r.max_temperature == pytest.approx(w["max_dT"], rel=3e-2)
 
 
