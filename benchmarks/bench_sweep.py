@@ -22,7 +22,7 @@ Three measurements, all through the real engine (:func:`mdrflash.sweep.run_sweep
 Times are wall-clock; CPU times are printed too (they are less sensitive to other load on
 the machine, which the load average before and after shows).
 
-``--scheme continuum`` runs the same set with the continuum-consistent scheme (PHYSICS §8;
+``--scheme continuum`` runs the same set with the continuum-consistent scheme (:doc:`/model/continuum`;
 issue 10: wall time on 2 workers, and the count of solves that are not self-consistent at
 their target force, target 0). With ``--scheme both`` the paper and continuum sets are
 measured one after the other and their ratio printed.

@@ -1,4 +1,4 @@
-"""3D finite-element reference for the half-space heat problem behind mdrflash (PHYSICS.md section 7).
+"""3D finite-element reference for the half-space heat problem behind mdrflash (:doc:`/model/half-space-heat`).
 
 The 1D model's thermal step assumes every Winkler element conducts
 ``2 lambda* dx``, so that a contact of radius ``a`` conducts ``4 a lambda*``
@@ -19,7 +19,7 @@ Conventions
 Layout: :mod:`.mesh` -> :mod:`.forms` -> :mod:`.solve` -> :mod:`.analytic`
 -> :mod:`.export`; :mod:`.crosscheck` holds the Winkler cross-check, the
 convergence and domain-size studies and the isothermal-disk conductance table,
-:mod:`.chain` the FEM on the contacts of a chain state (PHYSICS.md §9),
+:mod:`.chain` the FEM on the contacts of a chain state (:doc:`/model/heat-3d`),
 :mod:`.cli` the ``fem-reference`` command.
 """
 

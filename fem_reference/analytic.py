@@ -1,4 +1,4 @@
-"""Exact and asymptotic references for the half-space heat problem (PHYSICS.md section 7).
+"""Exact and asymptotic references for the half-space heat problem (:doc:`/model/half-space-heat`).
 
 Conventions
 -----------
@@ -6,7 +6,7 @@ Conventions
   the disk, temperature rise ``T -> 0`` far away.
 * In the contact's frame the material streams at ``v = (v0, 0, 0)`` (+x), so
   the wake trails towards +x. Steady Eq. 32: ``kappa Laplace(T) = v0 dT/dx``.
-* Peclet number of the contact ``Pe = v0 a / (2 kappa)`` (PHYSICS.md section 7).
+* Peclet number of the contact ``Pe = v0 a / (2 kappa)`` (:doc:`/model/half-space-heat`).
 * Temperatures are rises above the far field [K]; heat flows ``Q`` [W] are into
   the body; fluxes ``q`` [W m^-2].
 
@@ -306,7 +306,7 @@ def mdr_transform(profile: Callable, x, radius: float = 1.0, derivative: Callabl
     """MDR transfer rule: 1D temperature profile of an axisymmetric surface temperature.
 
     ``T1(x) = T(0) + |x| int_0^|x| T'(r) / sqrt(x^2 - r^2) dr``
-    (PHYSICS.md section 7), evaluated as
+    (:doc:`/model/half-space-heat`), evaluated as
     ``T(0) + |x| int_0^{pi/2} T'(|x| sin(theta)) d(theta)`` by Gauss-Legendre.
 
     Parameters

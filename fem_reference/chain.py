@@ -1,4 +1,4 @@
-"""The FEM on the contacts a chain state actually has (PHYSICS.md §9).
+"""The FEM on the contacts a chain state actually has (:doc:`/model/heat-3d`).
 
 For each chosen contact of a state (``mdrflash.conduction.chain_contacts``: centre, half-width
 ``a``, symmetrised heat line density ``q1`` from its sites' powers) the disk of radius ``a`` is
@@ -394,7 +394,7 @@ def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat
 
 def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu_dir=None, *,
                      own_heat_fem: bool = True, **fem_options) -> dict:
-    """FEM, Winkler and Péclet-aware disk temperatures of a state's contacts (PHYSICS.md §9).
+    """FEM, Winkler and Péclet-aware disk temperatures of a state's contacts (:doc:`/model/heat-3d`).
 
     Parameters
     ----------

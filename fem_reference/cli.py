@@ -16,7 +16,7 @@ Subcommands::
                   [--refine K] [--base-cells N]
     fem-reference conductance-table [--base-cells N] [--json]
 
-``state`` runs the FEM on the contacts of a saved chain state (PHYSICS.md §9, physical
+``state`` runs the FEM on the contacts of a saved chain state (:doc:`/model/heat-3d`, physical
 units: temperatures in K): see :func:`fem_reference.chain.state_crosscheck`.
 
 Exit codes: 0 success, 1 solver failure (one line on stderr), 2 bad input

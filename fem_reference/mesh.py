@@ -166,7 +166,7 @@ def disk_aligned_nu(n_nu: int, radii, grading: int = 0) -> np.ndarray:
 
     A line ``nu = arcsin(rho)`` puts disk nodes at ``r = rho a``: a step edge of a
     piecewise-constant heat line density, where the disk temperature has a cusp
-    (PHYSICS.md §9), becomes a node. Uniform nodes closer than ``h/3`` to an added one
+    (:doc:`/model/heat-3d`), becomes a node. Uniform nodes closer than ``h/3`` to an added one
     are dropped (no slivers). ``grading`` adds that many lines on either side of each
     added one, at distances ``h/r, h/r^2, ...`` with ``r = ALIGN_RATIO`` (a local
     geometric grading towards the cusp).

@@ -1155,7 +1155,7 @@ def interface_heat(
     :func:`disk`); it leaves into both bodies at their common interface temperature, which the
     solution finds (both bodies share the disk nodes, an insulating slit elsewhere). Body 1
     (``z < 0``, ``lambda1``) streams at ``Pe`` (3D, SUPG), body 2 (``z > 0``, ``lambda2``) is at
-    rest (the counter body sees its contacts at rest, PHYSICS.md §9); both far fields at 0.
+    rest (the counter body sees its contacts at rest, :doc:`/model/heat-3d`); both far fields at 0.
     At Pe = 0 it is the single body with ``lambda1 + lambda2`` exactly (each body takes the
     share ``lambda_b/(lambda1 + lambda2)`` of the flux, at the same temperature): the
     parallel law ``Q = 4 a Delta T (lambda1 g + lambda2)`` of §9 with ``g = 1``.

@@ -1,9 +1,9 @@
-"""The chain's heat against 3D conduction (PHYSICS.md §9): the MDR heat pair of a contact, the
+"""The chain's heat against 3D conduction (:doc:`/model/heat-3d`): the MDR heat pair of a contact, the
 conductance of a moving disk, the Péclet factor of the chain and the heat partition.
 
 Conventions
 -----------
-* Chain (PHYSICS.md §1-3): sites ``i = 0..n-1`` at ``x = i dx`` on a periodic ring of length
+* Chain (:doc:`/model/surface`, :doc:`/model/chain`, :doc:`/model/temperature`): sites ``i = 0..n-1`` at ``x = i dx`` on a periodic ring of length
   ``L = n dx``; the elastomer material moves from site ``i+1`` to site ``i`` (towards -x in the
   chain's coordinate), so a contact's leading edge (where material enters) is its high-x end
   and the free sites just behind it (material that has left it) lie at lower x.
@@ -323,7 +323,7 @@ def symmetrise(edges_x, values, centre):
 
 @dataclass
 class Contact:
-    """One contact of a chain state and its MDR heat pair (PHYSICS.md §9).
+    """One contact of a chain state and its MDR heat pair (:doc:`/model/heat-3d`).
 
     Attributes
     ----------
@@ -435,7 +435,7 @@ def _pieces(state):
 
 
 def chain_contacts(state) -> ContactHeat:
-    """The contacts of a chain state, each with its symmetrised MDR heat pair (PHYSICS.md §9).
+    """The contacts of a chain state, each with its symmetrised MDR heat pair (:doc:`/model/heat-3d`).
 
     Parameters
     ----------
@@ -584,7 +584,7 @@ def uniform_flux_mean_ratio(peclet):
 
     Real-space exact form ``T̄ = (1/π) ∫_0^2 A(s) exp(-Pe s) I0(Pe s) ds`` (units of q a/λ),
     ``A(s)`` the overlap area of two unit disks ``s`` apart; ``8/(3π)`` at Pe = 0
-    (PHYSICS.md §9 quotes 1.280, 1.528, 1.950, 2.885 at Pe = 0.5, 1, 2, 5).
+    (:doc:`/model/heat-3d` quotes 1.280, 1.528, 1.950, 2.885 at Pe = 0.5, 1, 2, 5).
 
     Parameters
     ----------
@@ -692,7 +692,7 @@ _G_ISO = []
 
 
 def disk_conductance_ratio(peclet):
-    """``g_iso(Pe) = Q/(4 a λ ΔT)`` of an isothermal disk on a half-space streaming at Pe (PHYSICS.md §9).
+    """``g_iso(Pe) = Q/(4 a λ ΔT)`` of an isothermal disk on a half-space streaming at Pe (:doc:`/model/heat-3d`).
 
     ``1 + 2Pe/π + O(Pe²)`` for small Pe (matched asymptotics), ``→ 0.98624 sqrt(Pe)`` for
     large Pe (Jaeger); in between the FEM table :data:`CONDUCTANCE_TABLE` through
@@ -728,7 +728,7 @@ def interface_conductivity(lambda_elastomer, lambda_rigid, factor=1.0, partition
     """Effective conductivity of a contact for the Winkler rule ``T - T0 = p/(2 λ_eff dx)`` [W/(m K)].
 
     ``"series"`` (Eq. 37, the paper's): ``1/λ_eff = 1/(g λ_elastomer) + 1/λ_rigid``, the
-    conductance of a passage *through* the contact. ``"parallel"`` (PHYSICS.md §9): heat generated
+    conductance of a passage *through* the contact. ``"parallel"`` (:doc:`/model/heat-3d`): heat generated
     *at* the interface leaves into both bodies at the interface temperature, so
     ``λ_eff = g λ_elastomer + λ_rigid`` (``Q = 4 a ΔT (λ_e g + λ_r)``). ``g`` is the elastomer's
     Péclet factor (the counter body sees its contacts at rest).

@@ -16,7 +16,7 @@ garbled); the cuts' fixed values are the paper's. ``QUICK_MAP`` and ``QUICK_CUTS
 smaller variants of the quick validation report (same code path).
 
 Schemes: every sweep here takes ``scheme`` (``"paper"``, the reproduction and the default, or
-``"continuum"``, PHYSICS.md §8; a tuple makes it an axis). The report runs one sweep per
+``"continuum"``, :doc:`/model/continuum`; a tuple makes it an axis). The report runs one sweep per
 scheme; :func:`scheme_name` gives the continuum's sweeps their own names (``map`` and
 ``map_continuum``), so the paper scheme's sweeps keep their names and configurations.
 

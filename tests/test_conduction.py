@@ -288,7 +288,7 @@ def test_moving_mean_at_rest_is_the_mdr_mean():
 def test_uniform_flux_mean_ratio_matches_the_quoted_values_and_the_fem_reference():
     from fem_reference import analytic as A
 
-    # PHYSICS.md §9: 1.280, 1.528, 1.950, 2.885 at Pe = 0.5, 1, 2, 5
+    # docs/model/heat-3d.md: 1.280, 1.528, 1.950, 2.885 at Pe = 0.5, 1, 2, 5
     np.testing.assert_allclose(C.uniform_flux_mean_ratio([0.5, 1, 2, 5]), [1.280, 1.528, 1.950, 2.885], atol=6e-4)
     for pe in (0.3, 3.0):
         ref = A.uniform_flux_mean_temperature(0.0) / A.uniform_flux_mean_temperature_fourier(pe)

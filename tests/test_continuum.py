@@ -1,4 +1,4 @@
-"""The continuum-consistent scheme (``scheme="continuum"``, PHYSICS.md §8).
+"""The continuum-consistent scheme (``scheme="continuum"``, :doc:`/model/continuum`).
 
 Tiers: exact full contact (identical to the paper scheme there), invariants that hold in
 every state (continuity and monotonicity of Σf(z0), the energy identities, refinement

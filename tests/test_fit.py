@@ -211,7 +211,7 @@ def test_mean_temperature_in_full_contact_goes_as_vbar_squared():
     np.testing.assert_allclose(res["exponent"].values, 2.0, atol=1e-8)
 
 
-# Eq. 58 as restated in PHYSICS.md §6 (piecewise linear in H)
+# Eq. 58 as restated in docs/model/fits.md (piecewise linear in H)
 @pytest.mark.parametrize("H, expected", [
     (-0.5, (1.6, 0.4, 1.0, 0.8)),
     (0.5, (1.69 - 0.32, 0.32 + 0.13, 0.87 - 0.42, 0.8 - 0.15)),

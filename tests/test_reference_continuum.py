@@ -342,7 +342,7 @@ def test_total_force_continuous_and_monotone(hurst, vbar):
 
 
 def test_bisection_finds_the_jumps_of_the_paper_scheme():
-    """Positive control of the continuity test: §2's Σf(z0) jumps at small v̄ (PHYSICS §2)."""
+    """Positive control of the continuity test: §2's Σf(z0) jumps at small v̄ (:doc:`/model/chain`)."""
     vbar = 0.1
     z = profile(64, 0.7, seed=13)
     e = math.exp(-1.0 / vbar)
@@ -392,7 +392,7 @@ def test_refinement_invariance(hurst, vbar, Fbar):
 
 @pytest.mark.parametrize("hurst,vbar,Fbar", [(0.7, 0.1, 0.5), (0.7, 1.0, 5.0)])
 def test_paper_scheme_converges_to_continuum(hurst, vbar, Fbar):
-    """PHYSICS §8: the §2 scheme on the resampled profile tends to the continuum state."""
+    """:doc:`/model/continuum`: the §2 scheme on the resampled profile tends to the continuum state."""
     z = profile(48, hurst, seed=21)
     ell = vbar * DX
     FN = Fbar * KP * DX * H_RMS
@@ -425,7 +425,7 @@ def test_activation_phi():
     phi = rc.activation_phi(8.67)
     assert phi(1.0) == 1.0
     assert phi(1.1) == pytest.approx(1.1 * math.exp(8.67 * (1 / 1.1 - 1)), rel=1e-14)
-    assert phi(1.1) == pytest.approx(0.5, abs=2e-3)    # PHYSICS §3: a 30 K rise halves η
+    assert phi(1.1) == pytest.approx(0.5, abs=2e-3)    # :doc:`/model/temperature`: a 30 K rise halves η
     assert phi.theta_max == 8.67
     assert rc.activation_phi(0.5).theta_max == 100.0
     assert rc.activation_phi(141.0)(0.05) == math.inf

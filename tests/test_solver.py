@@ -53,7 +53,7 @@ def test_full_contact_threshold_switch(vbar):
     below = m.slide(z, DX, mat, vbar=vbar, normal_force=Fmin * 0.99)
     assert below.n_contact < z.size and below.converged
     # just below: the site defining the threshold leaves contact with a finite force jump
-    # (PHYSICS.md §2), so the target cannot be met and the result says so
+    # (docs/model/chain.md), so the target cannot be met and the result says so
     jb = m.slide(z, DX, mat, vbar=vbar, normal_force=Fmin * (1 - 1e-7))
     assert not jb.converged and jb.force_residual > 1e-8
     assert jb.n_contact == z.size

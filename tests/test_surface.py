@@ -1,4 +1,4 @@
-"""Self-affine profiles (PHYSICS.md §1) and the spectral moments of Eqs. 4-6."""
+"""Self-affine profiles (:doc:`/model/surface`) and the spectral moments of Eqs. 4-6."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Thermal coupling (PHYSICS.md §3-5): self-consistent temperatures and the full-contact
+"""Thermal coupling (:doc:`/model/temperature`, :doc:`/model/full-contact`, :doc:`/model/groups`): self-consistent temperatures and the full-contact
 estimates of Eqs. 55-56."""
 
 import math
@@ -280,7 +280,7 @@ def test_site_roots_unique_and_bracketed():
 def test_thermal_force_jump_returns_nearest_self_consistent_state():
     """Where no self-consistent state meets the target (a grazing site flips status with its
     own temperature), the nearest self-consistent state is returned, flagged, with its
-    force residual (the thermal form of PHYSICS.md §2's force jump)."""
+    force residual (the thermal form of :doc:`/model/chain`'s force jump)."""
     Z = m.self_affine_profiles(5000, DX, H_RMS, 0.7, 20, seed=1)
     mt = mat(1e-6)
     rs = m.slide(Z, DX, mt, vbar=3.0, Fbar=5.0, isothermal=False, strict=False)

@@ -3,7 +3,7 @@
 Maps are synthesised here, independently of the library: an isotropic Gaussian random field
 (or, for the spectrum-shape check, random phases with deterministic amplitudes) with
 ``C2(q) ∝ q^-2(H+1)`` on ``0 < |q| <= π/s`` (the inscribed circle), so that its MDR
-substitute must have ``C1 ∝ q^-(2H+1)`` (PHYSICS.md §1 with the same H).
+substitute must have ``C1 ∝ q^-(2H+1)`` (:doc:`/model/surface` with the same H).
 """
 
 import os

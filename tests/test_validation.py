@@ -134,7 +134,7 @@ def test_collapse_and_fem(quick_results):
 
 def test_failures_are_counted(quick_results):
     """Non-converged solves are counted per point, never dropped; the continuum scheme has
-    none on the map (PHYSICS §8), the paper scheme some (its strong-heating corner)."""
+    none on the map (:doc:`/model/continuum`), the paper scheme some (its strong-heating corner)."""
     for name in ("fig4_friction_map", "fig6_flash_map"):
         R = quick_results[name]["parameters"]["sweep"]["surface"]["realisations"]
         for key in ("map", "map_continuum"):

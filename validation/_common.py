@@ -5,7 +5,7 @@
   share one grid) and an on-disk cache in ``workdir`` (a finished sweep file with the same
   configuration hash is read back, an interrupted one resumes from its checkpoints).
 * Masks over realisations: a solve is *usable* (:func:`mdrflash.status.usable`) when it
-  converged or when its target force lay inside a force jump (PHYSICS.md §2) or a thermal
+  converged or when its target force lay inside a force jump (:doc:`/model/chain`) or a thermal
   force jump (a grazing site without a self-consistent contact state between two states) and
   the nearest state returned is within ``USABLE_FORCE_RTOL`` of the target: a real steady
   state at a slightly different force. It has *failed* otherwise (iteration limit, no
@@ -13,7 +13,7 @@
   off). Failures are counted and shown at every point, never dropped silently.
 * :func:`check` / :func:`finding`: the entries of a script's ``checks`` and ``findings``.
 * :func:`save_png`: figures with provenance in the PNG metadata.
-* Schemes (PHYSICS.md §2 ``paper``, §8 ``continuum``): :data:`SCHEMES`, :func:`suffix` (the
+* Schemes (:doc:`/model/chain` ``paper``, §8 ``continuum``): :data:`SCHEMES`, :func:`suffix` (the
   continuum's names and keys end in ``_continuum``, the paper scheme's keep theirs),
   :func:`tag` (``"[paper] "``, the prefix of every label, caption and table that holds a
   number of one scheme), :func:`scheme_of` (the scheme of a sweep dataset) and
@@ -38,8 +38,8 @@ _CACHE = {}
 #: the two discretisation schemes, the reproduction first
 SCHEMES = ("paper", "continuum")
 #: what each scheme is, in words (report text)
-SCHEME_TEXT = {"paper": "the paper's site discretisation (PHYSICS §2; the reproduction)",
-               "continuum": "the continuum-consistent scheme (PHYSICS §8: exact between the "
+SCHEME_TEXT = {"paper": "the paper's site discretisation (:doc:`/model/chain`; the reproduction)",
+               "continuum": "the continuum-consistent scheme (:doc:`/model/continuum`: exact between the "
                             "sites)"}
 
 

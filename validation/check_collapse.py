@@ -1,6 +1,6 @@
 """The paper's outlook, part 2: collapse onto the dimensionless groups v̄, F̄, Λ, Ũ.
 
-PHYSICS §5: a state is fixed by (profile/h, v̄, F̄, Λ, Ũ, power model). Two physical parameter
+:doc:`/model/groups`: a state is fixed by (profile/h, v̄, F̄, Λ, Ũ, power model). Two physical parameter
 sets that differ in every dimensional input (G, η0, dx, h, T0, λ*, v0, F_N) but share the
 groups must give the same dimensionless numbers: μ/∇z, N_c/N, z0/h, ΔT_mean/T0,
 ΔT_flash/T0, the achieved F̄, and the same convergence status and iteration counts. The

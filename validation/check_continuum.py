@@ -1,4 +1,4 @@
-"""The continuum scheme's claims (PHYSICS §8), checked in every solve of the report's sweeps.
+"""The continuum scheme's claims (:doc:`/model/continuum`), checked in every solve of the report's sweeps.
 
 1. **Energy balance in every state.** With the dissipated power the dampers dissipate exactly
    the input power, ``Σp = F_x v0``; with the paper power ``Σp = F_x v0 + E_free`` (the

@@ -32,7 +32,7 @@ from .fig7_cuts import configs as paper_cut_configs
 from .fig8_exponents import FITS, exponents
 
 NAME = "check_coupling"
-#: Eq. 58's β_T for H < 0 (PHYSICS §6)
+#: Eq. 58's β_T for H < 0 (docs/model/fits.md)
 PAPER_BETA_T = 1.6
 #: "gives the paper's β_T": within this of 1.6 (and within 2 bootstrap σ)
 BETA_T_CLOSE = 0.1

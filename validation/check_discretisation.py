@@ -1,6 +1,6 @@
 """Discretisation: how far the paper scheme's numbers are from their dx → 0 limit.
 
-The paper scheme (PHYSICS §2) decides contact at the sites; the continuum scheme (§8) solves
+The paper scheme (:doc:`/model/chain`) decides contact at the sites; the continuum scheme (§8) solves
 the same chain exactly on the piecewise-linear profile through the samples. Refinement study
 (the set-up of ``tests/test_continuum.py``, scaled up): each realisation of the paper's
 profile (n = 5000, dx = 2 µm) is resampled linearly at ``dx/r``, r = 1, 2, 4, 8 — the *same*
@@ -302,7 +302,7 @@ def run(quick=False, *, workdir=None, workers=None):
         bool(dev <= INVARIANCE_TOL and dT_excess <= ABS_ROUND and n_iso == base["mu"].size),
         criterion="max <= tol, ΔT_mean within tol·ΔT_mean + 1e-12 K, every solve converged",
         detail=f"{n_iso} realisation-points × 3 refinements; the scheme is exact for the "
-               "piecewise-linear profile (PHYSICS §8); ΔT_mean = Σp/(2 λ* L): worst excess over "
+               "piecewise-linear profile (:doc:`/model/continuum`); ΔT_mean = Σp/(2 λ* L): worst excess over "
                f"tol·ΔT_mean {dT_excess:.2g} K", digits=3, source=f"data/{NAME}_solves.nc"))
     # ---- the paper scheme converges to the exact isothermal limit: observed order
     orders = {}

@@ -1,5 +1,5 @@
 """Flash temperatures against the 3D half-space: the FEM on the contacts the chain produces
-(PHYSICS.md §9, issue 13).
+(:doc:`/model/heat-3d`, issue 13).
 
 For real chain states (the paper's set-up, H ∈ {0, 0.7, 2}, v̄ up to 10, F̄ = 5, thermal,
 both schemes) every chosen contact's symmetrised heat line density ``q1 = p_i/dx`` is mapped
@@ -272,7 +272,7 @@ def run(quick=False, *, workdir=None, workers=None):
         C.check("pe0_mean", "Pe = 0: |FEM mean / T3 mean − 1| on real contacts (axisymmetric, default mesh)",
                 float(np.max(np.abs(P0[:, 0]))), 5e-3, bool(np.max(np.abs(P0[:, 0])) <= 5e-3), criterion="<= tol",
                 detail="the FEM heated by the MDR flux q3 of the contact's heat returns the Winkler temperatures "
-                       "mapped by T3 (PHYSICS.md §9)", digits=3, source=f"data/{NAME}_pe0.csv"),
+                       "mapped by T3 (:doc:`/model/heat-3d`)", digits=3, source=f"data/{NAME}_pe0.csv"),
         C.check("pe0_max", "Pe = 0: |FEM max / T3 max − 1| on real contacts (default aligned mesh)",
                 float(np.max(np.abs(P0[:, 1]))), 3e-2, bool(np.max(np.abs(P0[:, 1])) <= 3e-2), criterion="<= tol",
                 detail="T3 peaks on a cusp (a step edge of the piecewise-constant heat) where P1 converges "

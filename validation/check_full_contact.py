@@ -65,7 +65,7 @@ def run(quick=False, *, workdir=None, workers=None):
         1e-12, bool(same <= 1e-12 and excess <= ABS_ROUND and nfull > 0),
         criterion="max <= tol, and every full-contact solve within tol + 1e-12 K",
         detail=f"{nfull} solves (worst absolute excess {excess:.2g} K); in full contact the "
-               "continuum scheme is the paper's chain (PHYSICS §8), so every number agrees to "
+               "continuum scheme is the paper's chain (:doc:`/model/continuum`), so every number agrees to "
                "rounding", digits=3,
         source=f"data/{NAME}_ratios.nc, data/{NAME}_ratios_continuum.nc: iso_paper_ratio"))
     rows = parts["paper"]["rows"] + parts["continuum"]["rows"]

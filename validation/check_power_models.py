@@ -15,7 +15,7 @@ meets the profile, and that work appears in neither model's site powers.
 
 Sweeps: H = 0.7, v̄ over [0.01, 10], F̄ ∈ {0.5, 5}, both models as an axis, thermal
 (λ* = 1e-6 W/(m K)) and isothermal; the full-contact balance uses Fig. 5's sweeps. Both schemes:
-the continuum scheme (PHYSICS §8) has no deflection jumps, so there the residual is an exact
+the continuum scheme (:doc:`/model/continuum`) has no deflection jumps, so there the residual is an exact
 identity (0 for the dissipated power, −E_free/(F_x v0) for the paper power; checked per solve
 in ``check_continuum``).
 """
@@ -157,14 +157,14 @@ def run(quick=False, *, workdir=None, workers=None):
         C.finding("residual_paper_mean_continuum", f"{C.tag('continuum')}energy residual, paper "
                   "power: mean over the sweep", float(cres_p.mean()),
                   detail=f"range [{float(cres_p.min()):.3g}, {float(cres_p.max()):.3g}]; it is "
-                         "exactly −E_free/(F_x v0) (PHYSICS §8: the paper power counts the "
+                         "exactly −E_free/(F_x v0) (:doc:`/model/continuum`: the paper power counts the "
                          "elastic energy stored in a contact where it is stored and again where "
                          "it is released; checked in check_continuum)", digits=3,
                   source=f"sweeps/{ccfg['thermal'].name}.nc: energy_residual"),
         C.finding("released_over_work_continuum", f"{C.tag('continuum')}E_free/(F_x v0) near "
                   f"v̄ = 1, F̄ = 5 (mean over realisations)",
                   float(pt.mean("realisation")), digits=3,
-                  detail=f"at v̄ = {float(pt['vbar']):.3g}; PHYSICS §8 quotes Σp = 1.10 F_x v0 "
+                  detail=f"at v̄ = {float(pt['vbar']):.3g}; :doc:`/model/continuum` quotes Σp = 1.10 F_x v0 "
                          "at H = 0.7, v̄ = 1, F̄ = 5 (one realisation, independent "
                          "implementation); over the sweep E_free/(F_x v0) ranges over "
                          f"[{float(ef.min()):.3g}, {float(ef.max()):.3g}]",

@@ -6,7 +6,7 @@ thermal (every site's viscosity at its own temperature, paper power, λ* = 1e-6 
 relative change ``μ_thermal/μ_isothermal − 1`` is averaged over the realisations usable in
 both (paired, so the profile-to-profile scatter cancels). Over the H = 0.7 map of Figs. 4/6
 and at the headline point v̄ = 10, F̄ = 5 (own small sweep, same realisations); for both
-schemes (PHYSICS §2 ``paper``, §8 ``continuum``).
+schemes (:doc:`/model/chain` ``paper``, §8 ``continuum``).
 """
 
 import time

@@ -4,7 +4,7 @@ The paper's Fig. 4 shows μ normalised by the RMS slope as a function of velocit
 force on log axes, with the viscosity adapted to each site's temperature. Here: the map sweep
 (shared with Fig. 6 and the thermal-friction check), paper power model, λ* = 1e-6 W/(m K)
 (Λ ≈ 0.33), mean over the usable realisations of ``μ_r/g_r`` (``g_r`` the discrete RMS slope
-of realisation r), with the failed fraction shown per point; for both schemes (PHYSICS §2
+of realisation r), with the failed fraction shown per point; for both schemes (:doc:`/model/chain`
 ``paper``, the reproduction, and §8 ``continuum``), side by side, with their paired ratio.
 """
 

@@ -240,7 +240,7 @@ def _scheme_part(quick, scheme, workdir, workers):
                      "unloading sites, so a grazing site is hotter free than in contact and has "
                      "no consistent state; the dissipated model (all p ≥ 0) converges there"
                      if scheme == "paper" else
-                     ": the continuum's site equations are continuous in T (PHYSICS §8); what "
+                     ": the continuum's site equations are continuous in T (:doc:`/model/continuum`); what "
                      "fails here fails at extreme heating (see check_continuum)"),
                   headline=False),
     ]

@@ -1,7 +1,7 @@
 """Fig. 6: flash temperature ΔT_flash/T0 over v̄ × F̄ at H = 0.7 (200 realisations).
 
 Same map sweeps as Fig. 4 (thermal, paper power model, λ* = 1e-6 W/(m K), Λ ≈ 0.33), for both
-schemes (PHYSICS §2 ``paper``, §8 ``continuum``) side by side. The
+schemes (:doc:`/model/chain` ``paper``, §8 ``continuum``) side by side. The
 flash temperature is the hottest site of a realisation; shown is its mean over the usable
 realisations. The paper reports "a rise of up to 5 %" at H = 0.7. Also: three representative
 chain states (profile, deflection, site temperature) written for ParaView.

@@ -3,7 +3,7 @@ for H from −1 to 3.
 
 Two sweeps (the paper's cuts, thermal, paper power model, λ* = 1e-6 W/(m K)): ``Fbar_cut``
 (v̄ = 0.1, F̄ from 0.5 to 50) and ``vbar_cut`` (F̄ = 0.5, v̄ from 0.01 to 10), each over
-H ∈ [−1, 3]; both schemes (PHYSICS §2 ``paper``, §8 ``continuum``), overlaid. Means over the
+H ∈ [−1, 3]; both schemes (:doc:`/model/chain` ``paper``, §8 ``continuum``), overlaid. Means over the
 usable realisations, failures counted per point. The fits of these curves (Eq. 57) are Fig. 8.
 """
 

@@ -1,6 +1,6 @@
 """Fig. 8: exponents of the power laws of Eq. 57 against H, with uncertainties, next to the
-paper's empirical fits (Eq. 58, PHYSICS §6), and a table of the differences; for both schemes
-(PHYSICS §2 ``paper``, §8 ``continuum``), overlaid, with the shift of each exponent between them.
+paper's empirical fits (Eq. 58, :doc:`/model/fits`), and a table of the differences; for both schemes
+(:doc:`/model/chain` ``paper``, §8 ``continuum``), overlaid, with the shift of each exponent between them.
 
 ``ΔT_flash/T0 ∝ v̄^β_T F̄^α_T`` and ``N_c/N ∝ v̄^β_N F̄^α_N`` (contacts as ``L_c/L``, the
 paper scheme's N_c/N and the continuum's measure of its contact parts), fitted with

@@ -96,7 +96,7 @@ def test_mdr_transform_of_the_parabola_is_the_closed_form():
     "profile, exact",
     [
         (lambda r: np.ones_like(r), 4.0),  # isothermal: Weber
-        (lambda r: 1 - r**2, 4.0 / 3.0),  # the MDR rule of PHYSICS.md section 7
+        (lambda r: 1 - r**2, 4.0 / 3.0),  # the MDR rule of docs/model/half-space-heat.md
         (lambda r: (1 - r**2) ** 2, 4.0 / 5.0),  # T1 = 1 - 4x^2 + 8x^4/3, Q = 2 int T1 = 4/5 (by hand)
         (lambda r: r**2, 4.0 - 4.0 / 3.0),  # linearity: 1 - (1 - r^2)
     ],

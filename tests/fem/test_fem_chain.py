@@ -1,4 +1,4 @@
-"""The FEM on the contacts a chain state has (PHYSICS.md §9): exact radial loads, the Pe = 0 MDR
+"""The FEM on the contacts a chain state has (:doc:`/model/heat-3d`): exact radial loads, the Pe = 0 MDR
 check on real contacts, the moving disk against the exact mean, heat generated at the interface
 (the parallel partition), the state cross-check with its Péclet-aware re-solve, and the
 ``fem-reference state`` command on files written by ``mdrflash slide --save``."""
@@ -64,7 +64,7 @@ def test_disk_aligned_mesh_has_nodes_on_the_step_edges():
 @pytest.mark.parametrize("hurst", [0.0, 0.7, 2.0])
 @pytest.mark.parametrize("power", ["paper", "dissipated"])
 def test_fem_fed_with_chain_contact_heat_returns_t3_at_rest(hurst, power):
-    # PHYSICS.md §9: the FEM heated by the MDR flux q3 of a real contact returns the Winkler
+    # docs/model/heat-3d.md: the FEM heated by the MDR flux q3 of a real contact returns the Winkler
     # temperatures mapped by T3 (mean and maximum), to its mesh error
     heat = C.chain_contacts(paper_state(hurst, power=power))
     for contact in heat.hottest(3):
