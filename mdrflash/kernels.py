@@ -333,20 +333,28 @@ def state_summary_batch(Z, dx, W, Fo, C, Theta, tau0, vl, k, dt, dissipated, tem
     contact_slope, dT_mean, dT_flash, residual, released)``, ``released`` = the free sites'
     total power [W] (E_free of the paper scheme)."""
     for r in range(Z.shape[0]):
-        nc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, W[r], Fo[r], C[r], Theta[r], tau0,
-                                                   vl, k, dt, dissipated, temps, inv_C[r],
-                                                   T0, Pw[r], Tau[r], Tt[r])
-        rel = 0.0
-        for i in range(Z.shape[1]):
-            if not C[r, i]:
-                rel += Pw[r, i]
-        out[r, 0] = nc
-        out[r, 1] = rms
-        out[r, 2] = cs
-        out[r, 3] = dTm
-        out[r, 4] = dTf
-        out[r, 5] = res
-        out[r, 6] = rel
+        _summary_row(out[r], Z[r], dx, W[r], Fo[r], C[r], Theta[r], tau0, vl, k, dt,
+                     dissipated, temps, inv_C[r], T0, Pw[r], Tau[r], Tt[r])
+
+
+@njit(cache=True, nogil=True)
+def _summary_row(row, z, dx, w, f, contact, theta, tau0, vl, k, dt, dissipated, temps, inv_C,
+                 T0, p, tau, T):
+    """:func:`state_summary` of one row stored as ``row = (n_contact, rms_slope,
+    contact_slope, dT_mean, dT_flash, residual, released)``."""
+    nc, rms, cs, dTm, dTf, res = state_summary(z, dx, w, f, contact, theta, tau0, vl, k, dt,
+                                               dissipated, temps, inv_C, T0, p, tau, T)
+    rel = 0.0
+    for i in range(z.shape[0]):
+        if not contact[i]:
+            rel += p[i]
+    row[0] = nc
+    row[1] = rms
+    row[2] = cs
+    row[3] = dTm
+    row[4] = dTf
+    row[5] = res
+    row[6] = rel
 
 
 @njit(cache=True, nogil=True)
@@ -398,20 +406,8 @@ def solve_force_batch_summary(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W
         out[r, 3] = ncl
         out[r, 4] = passes
         out[r, 5] = st
-        nc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, W[r], Fo[r], C[r], th0, tau0, vl,
-                                                   k, dt, dissipated, temps, inv_C, T0,
-                                                   Pw[r], Tau[r], Tt[r])
-        rel = 0.0
-        for i in range(Z.shape[1]):
-            if not C[r, i]:
-                rel += Pw[r, i]
-        summ[r, 0] = nc
-        summ[r, 1] = rms
-        summ[r, 2] = cs
-        summ[r, 3] = dTm
-        summ[r, 4] = dTf
-        summ[r, 5] = res
-        summ[r, 6] = rel
+        _summary_row(summ[r], Z[r], dx, W[r], Fo[r], C[r], th0, tau0, vl, k, dt, dissipated,
+                     temps, inv_C, T0, Pw[r], Tau[r], Tt[r])
 
 
 # --------------------------------------------------------------------------------------

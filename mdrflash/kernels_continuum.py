@@ -875,16 +875,8 @@ def solve_force_batch_summary(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo
         out[r, 3] = Et
         out[r, 4] = passes
         out[r, 5] = st if st != 0 else st2
-        nc, lc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, C[r], Lo[r], Po[r], th0,
-                                                       tau0, vl, pscale, inv_C, T0, temps,
-                                                       Tau[r], Pw[r], Tt[r])
-        summ[r, 0] = nc
-        summ[r, 1] = lc
-        summ[r, 2] = rms
-        summ[r, 3] = cs
-        summ[r, 4] = dTm
-        summ[r, 5] = dTf
-        summ[r, 6] = res
+        _summary_row(summ[r], Z[r], dx, C[r], Lo[r], Po[r], th0, tau0, vl, pscale, inv_C, T0,
+                     temps, Tau[r], Pw[r], Tt[r])
 
 
 @njit(cache=True, nogil=True)
@@ -895,16 +887,23 @@ def state_summary_batch(Z, dx, C, Lo, Po, Theta, tau0, vl, pscale, inv_C, T0, te
     ``out[r] = (n_contact, contact_length, rms_slope, contact_slope, dT_mean, dT_flash,
     residual)``."""
     for r in range(Z.shape[0]):
-        nc, lc, rms, cs, dTm, dTf, res = state_summary(Z[r], dx, C[r], Lo[r], Po[r], Theta[r],
-                                                       tau0, vl, pscale, inv_C[r], T0, temps,
-                                                       Tau[r], Pw[r], Tt[r])
-        out[r, 0] = nc
-        out[r, 1] = lc
-        out[r, 2] = rms
-        out[r, 3] = cs
-        out[r, 4] = dTm
-        out[r, 5] = dTf
-        out[r, 6] = res
+        _summary_row(out[r], Z[r], dx, C[r], Lo[r], Po[r], Theta[r], tau0, vl, pscale,
+                     inv_C[r], T0, temps, Tau[r], Pw[r], Tt[r])
+
+
+@njit(cache=True, nogil=True)
+def _summary_row(row, z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau, p, T):
+    """:func:`state_summary` of one row stored as ``row = (n_contact, contact_length,
+    rms_slope, contact_slope, dT_mean, dT_flash, residual)``."""
+    nc, lc, rms, cs, dTm, dTf, res = state_summary(z, dx, c, L, P, theta, tau0, vl, pscale,
+                                                   inv_C, T0, temps, tau, p, T)
+    row[0] = nc
+    row[1] = lc
+    row[2] = rms
+    row[3] = cs
+    row[4] = dTm
+    row[5] = dTf
+    row[6] = res
 
 
 @njit(cache=True, nogil=True)
