@@ -31,23 +31,12 @@ from mdrflash.io import dumps
 from mdrflash.provenance import provenance
 from mdrflash.surface import self_affine_profiles
 
+from _timing import best_pair
+
 TARGET_RATIO = 1.5
 TARGET_FULL_SET_S = 60.0
 CASES = [(0.01, 0.5), (0.1, 0.5), (0.1, 50.0), (1.0, 5.0), (1.0, 50.0), (3.0, 5.0),
          (10.0, 0.5), (10.0, 5.0), (10.0, 50.0)]
-
-
-def best_pair(fa, fb, repeat):
-    """Best-of-``repeat`` wall times of ``fa`` and ``fb``, measured alternately."""
-    ta = tb = math.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out_a = fa()
-        ta = min(ta, time.perf_counter() - t)
-        t = time.perf_counter()
-        out_b = fb()
-        tb = min(tb, time.perf_counter() - t)
-    return ta, out_a, tb, out_b
 
 
 def cost_ratios(Z, dx, mat, repeat, cases):

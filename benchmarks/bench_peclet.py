@@ -16,7 +16,6 @@ Timings move by about ±25 % with the machine's load; the ratios are measured in
 """
 
 import argparse
-import math
 import sys
 import time
 
@@ -27,23 +26,12 @@ from mdrflash.io import dumps
 from mdrflash.provenance import provenance
 from mdrflash.surface import self_affine_profiles
 
+from _timing import best_pair
+
 TARGET_RATIO = 2.0
 #: diffusivities [m²/s]: rubber-like (Pe ~ v̄/100 on these contacts) and one for which Pe ~ v̄
 KAPPAS = (1e-7, 1e-9)
 CASES = [(0.1, 0.5), (1.0, 5.0), (3.0, 5.0), (10.0, 5.0), (10.0, 50.0)]
-
-
-def best_pair(fa, fb, repeat):
-    """Best-of-``repeat`` wall times of ``fa`` and ``fb``, measured alternately."""
-    ta = tb = math.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out_a = fa()
-        ta = min(ta, time.perf_counter() - t)
-        t = time.perf_counter()
-        out_b = fb()
-        tb = min(tb, time.perf_counter() - t)
-    return ta, out_a, tb, out_b
 
 
 def _median_flash_ratio(peclet, winkler):

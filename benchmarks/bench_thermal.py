@@ -18,21 +18,9 @@ from mdrflash import Material, Status, slide
 from mdrflash.provenance import provenance
 from mdrflash.surface import self_affine_profiles
 
+from _timing import best_pair
+
 TARGET = 5.0
-
-
-def best_pair(fa, fb, repeat):
-    """Best-of-``repeat`` wall times of ``fa`` and ``fb``, measured alternately so that a
-    change of machine load affects both."""
-    ta = tb = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out_a = fa()
-        ta = min(ta, time.perf_counter() - t)
-        t = time.perf_counter()
-        out_b = fb()
-        tb = min(tb, time.perf_counter() - t)
-    return ta, out_a, tb, out_b
 
 
 def main(argv=None):
