@@ -231,21 +231,28 @@ def solve_force(z, slope, m, e, tdt, k, trap, FN, rtol, maxit):
 
 
 @njit(cache=True, nogil=True)
+def _solve_row(z, slope, m, e, tdt, k, trap, FN, rtol, maxit, w, f, contact, row):
+    """:func:`solve_force` then the storing :func:`ring_state` of one row;
+    ``row = (z0, F, Fx, nclip, passes, status)``."""
+    z0, F, Fx, ncl, passes, st = solve_force(z, slope, m, e, tdt, k, trap, FN, rtol, maxit)
+    ring_state(z, z0, m, e, tdt, k, trap, w, f, contact)
+    row[0] = z0
+    row[1] = F
+    row[2] = Fx
+    row[3] = ncl
+    row[4] = passes
+    row[5] = st
+
+
+@njit(cache=True, nogil=True)
 def solve_force_batch(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W, Fo, C, out):
     """:func:`solve_force` then :func:`ring_state` for each row of ``Z`` (one compiled call).
 
     ``FN`` holds one target per row; ``out[r] = (z0, F, Fx, nclip, passes, status)``.
     """
     for r in range(Z.shape[0]):
-        z0, F, Fx, ncl, passes, st = solve_force(Z[r], slopes[r], ms[r], e, tdt, k, trap,
-                                                 FN[r], rtol, maxit)
-        ring_state(Z[r], z0, ms[r], e, tdt, k, trap, W[r], Fo[r], C[r])
-        out[r, 0] = z0
-        out[r, 1] = F
-        out[r, 2] = Fx
-        out[r, 3] = ncl
-        out[r, 4] = passes
-        out[r, 5] = st
+        _solve_row(Z[r], slopes[r], ms[r], e, tdt, k, trap, FN[r], rtol, maxit, W[r], Fo[r],
+                   C[r], out[r])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -397,15 +404,8 @@ def solve_force_batch_summary(Z, slopes, ms, e, tdt, k, trap, FN, rtol, maxit, W
     right after its solve (its arrays are still in cache): one compiled call per batch."""
     th0 = np.empty(0)
     for r in range(Z.shape[0]):
-        z0, F, Fx, ncl, passes, st = solve_force(Z[r], slopes[r], ms[r], e, tdt, k, trap,
-                                                 FN[r], rtol, maxit)
-        ring_state(Z[r], z0, ms[r], e, tdt, k, trap, W[r], Fo[r], C[r])
-        out[r, 0] = z0
-        out[r, 1] = F
-        out[r, 2] = Fx
-        out[r, 3] = ncl
-        out[r, 4] = passes
-        out[r, 5] = st
+        _solve_row(Z[r], slopes[r], ms[r], e, tdt, k, trap, FN[r], rtol, maxit, W[r], Fo[r],
+                   C[r], out[r])
         _summary_row(summ[r], Z[r], dx, W[r], Fo[r], C[r], th0, tau0, vl, k, dt, dissipated,
                      temps, inv_C, T0, Pw[r], Tau[r], Tt[r])
 

@@ -841,21 +841,28 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
 
 
 @njit(cache=True, nogil=True)
+def _solve_row(z, slope, m, t, k, paper, FN, rtol, maxit, w, f, c, L, P, S, row):
+    """:func:`solve_force` then the storing :func:`ring_pass` of one row;
+    ``row = (z0, F, Fx, E_free, passes, status)``."""
+    z0, F, Fx, passes, st = solve_force(z, slope, m, t, k, FN, rtol, maxit)
+    _, _, _, Et, st2 = ring_pass(z, slope, z0, m, t, k, w, f, c, L, P, S, paper)
+    row[0] = z0
+    row[1] = F
+    row[2] = Fx
+    row[3] = Et
+    row[4] = passes
+    row[5] = st if st != 0 else st2
+
+
+@njit(cache=True, nogil=True)
 def solve_force_batch(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo, C, Lo, Po, So, out):
     """:func:`solve_force` then the storing :func:`ring_pass` for each row of ``Z``.
 
     ``FN`` holds one target per row; ``out[r] = (z0, F, Fx, E_free, passes, status)``.
     """
     for r in range(Z.shape[0]):
-        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit)
-        _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, W[r], Fo[r], C[r],
-                                     Lo[r], Po[r], So[r], paper)
-        out[r, 0] = z0
-        out[r, 1] = F
-        out[r, 2] = Fx
-        out[r, 3] = Et
-        out[r, 4] = passes
-        out[r, 5] = st if st != 0 else st2
+        _solve_row(Z[r], slopes[r], ms[r], t, k, paper, FN[r], rtol, maxit, W[r], Fo[r], C[r],
+                   Lo[r], Po[r], So[r], out[r])
 
 
 @njit(cache=True, nogil=True)
@@ -866,15 +873,8 @@ def solve_force_batch_summary(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo
     after its solve (its arrays are still in cache): one compiled call per batch."""
     th0 = np.empty(0)
     for r in range(Z.shape[0]):
-        z0, F, Fx, passes, st = solve_force(Z[r], slopes[r], ms[r], t, k, FN[r], rtol, maxit)
-        _, _, _, Et, st2 = ring_pass(Z[r], slopes[r], z0, ms[r], t, k, W[r], Fo[r], C[r],
-                                     Lo[r], Po[r], So[r], paper)
-        out[r, 0] = z0
-        out[r, 1] = F
-        out[r, 2] = Fx
-        out[r, 3] = Et
-        out[r, 4] = passes
-        out[r, 5] = st if st != 0 else st2
+        _solve_row(Z[r], slopes[r], ms[r], t, k, paper, FN[r], rtol, maxit, W[r], Fo[r], C[r],
+                   Lo[r], Po[r], So[r], out[r])
         _summary_row(summ[r], Z[r], dx, C[r], Lo[r], Po[r], th0, tau0, vl, pscale, inv_C, T0,
                      temps, Tau[r], Pw[r], Tt[r])
 
