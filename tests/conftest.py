@@ -1,8 +1,17 @@
+import os
+
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import mdrflash as m
 from mdrflash import paper
+
+# Property tests draw the same examples on every run (a clean clone must pass every time);
+# HYPOTHESIS_PROFILE=explore draws new ones (a failure found so is added as a fixed case).
+settings.register_profile("deterministic", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 DX = paper.DX
 H_RMS = paper.RMS_HEIGHT

@@ -231,10 +231,60 @@ def test_thermal_kernel_matches_twin(hurst, vbar, Fbar, lam, power, seed):
                 power=power, strict=False)
     if not r.converged:
         return  # no admissible temperature (strong coupling): the twin raises there too
+    _assert_thermal_twin(z, r, mt, power)
+
+
+def _site_equation(z, r, mt, power, state, i, theta):
+    """``θ - 1 - p_i(θ)/(C T0)`` of site ``i`` by the twin's segment, entering from the
+    downstream site's state in ``state`` (the pass runs from site i+1 to site i)."""
+    n = z.size
+    up = (i + 1) % n
+    kp = mt.stiffness(DX) / DX
+    ell = mt.relaxation_time * rc.activation_phi(mt.activation)(theta) * r.velocity
+    seg = rc.segment(z[up] + r.indentation, (z[i] - z[up]) / DX, DX, ell, state["w"][up],
+                     state["contact"][up], kp, r.velocity)
+    key = "p_paper" if power == "paper" else "p_dissipated"
+    return theta - 1.0 - seg[key] / (2 * mt.lambda_star * DX * mt.T0)
+
+
+def _assert_thermal_twin(z, r, mt, power):
+    """Kernel against twin at the kernel's indentation: every θ, force and deflection to
+    1e-10 — or, where a site equation has several roots (strong heating folds it, see
+    docs/model/continuum.md), the two selection rules may take different ones: then, at the
+    first site in pass order where they differ, the kernel's θ must be a root of the twin's
+    own site equation (same entering state) to 1e-12 and the nearer one to θ = 1 (the
+    kernel keeps the entering branch's root; the twin's geometric trial sequence can step
+    over a pair of roots); sites after it depend on the choice and are not compared."""
     tw = _twin_state(z, r, mt, power, thermal=True)
-    assert np.max(np.abs(np.array(tw["theta"]) - r.T / mt.T0)) <= 1e-10
-    assert np.max(np.abs(np.array(tw["f"]) - r.f)) <= 1e-10 * np.max(r.f)
-    assert np.max(np.abs(np.array(tw["w"]) - r.w)) <= 1e-10 * 10 * H_RMS
+    th_k = r.T / mt.T0
+    th_t = np.array(tw["theta"])
+    if np.max(np.abs(th_t - th_k)) <= 1e-10:
+        assert np.max(np.abs(np.array(tw["f"]) - r.f)) <= 1e-10 * np.max(r.f)
+        assert np.max(np.abs(np.array(tw["w"]) - r.w)) <= 1e-10 * 10 * H_RMS
+        return None
+    n = z.size
+    start = int(np.argmax(z))                    # the pass starts below the highest vertex
+    order = [(start - j) % n for j in range(1, n + 1)]
+    first = next(i for i in order if abs(th_t[i] - th_k[i]) > 1e-10)
+    done = order[:order.index(first)]            # upstream of it: the same state
+    assert np.max(np.abs(th_t[done] - th_k[done]), initial=0.0) <= 1e-10
+    assert abs(_site_equation(z, r, mt, power, tw, first, th_k[first])) <= 1e-12
+    assert abs(_site_equation(z, r, mt, power, tw, first, th_t[first])) <= 1e-12
+    assert abs(th_k[first] - 1.0) < abs(th_t[first] - 1.0)
+    return first
+
+
+def test_thermal_twin_at_a_folded_site_equation():
+    # found by the hypothesis test above: site 7 of this state has three roots, θ = 1.046
+    # (the segment stays free), ~1.07 and 1.498 (hot enough to touch down); the kernel keeps
+    # the free root, the twin's trial points 1, 1.19, 1.41, 1.68 step over the first two
+    mt = mat(2.5148446544989465e-06)
+    z = m.self_affine_profile(48, DX, H_RMS, -0.5, seed=178)
+    r = m.slide(z, DX, mt, vbar=8.0, Fbar=11.0, scheme="continuum", isothermal=False,
+                power="paper")
+    assert r.status == m.Status.CONVERGED
+    assert _assert_thermal_twin(z, r, mt, "paper") == 7
+    assert not r.contact[7]
 
 
 def test_contact_parts_are_the_segments_contact_measures():
