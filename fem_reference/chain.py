@@ -311,12 +311,27 @@ def _chain_record(ch: dict, heat) -> dict:
 
 
 def _factor(res, contact):
-    """Mean and spread of the re-solved ``peclet_factor`` over the contact's sites (1 for Winkler)."""
+    """The contact's Péclet factor in the re-solved chain and its spread over the contact's sites
+    (1 and 0 for Winkler).
+
+    Paper scheme: the mean of the sites' ``peclet_factor``. Continuum scheme: a segment whose
+    contact part ``L_i < dx`` conducts ``1 + (g - 1) L_i/dx`` (:doc:`/model/heat-3d`), so the
+    contact's ``g`` is recovered per site as ``1 + (g_i - 1) dx/L_i``; the value is that of
+    the site with the longest contact part and the spread that of the recovered values."""
     g = getattr(res, "peclet_factor", None)
     if g is None:
         return 1.0, 0.0
     vals = np.asarray(g, dtype=float)[contact.sites]
-    return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
+    part = getattr(res, "contact_part", None)
+    if part is None:
+        return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
+    p = np.asarray(part, dtype=float)[contact.sites]
+    length = np.where(np.isfinite(p[:, 0]), p[:, 1] - p[:, 0], 0.0)
+    ok = length > 0.0
+    if not ok.any():
+        return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
+    run = 1.0 + (vals[ok] - 1.0) * (res.dx / length[ok])
+    return float(run[np.argmax(length[ok])]), float(np.max(run) - np.min(run))
 
 
 def _part(contact, res, v0, kappa):

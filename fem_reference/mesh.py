@@ -70,6 +70,7 @@ __all__ = [
     "half_space_mesh_3d",
     "two_body_mesh_3d",
     "disk_aligned_nu",
+    "peak_offsets",
     "resolution",
 ]
 
@@ -86,6 +87,15 @@ MU_C = 2.0
 BL_GROWTH = 1.3
 #: ratio of successive distances of the graded lines around a disk-aligned line
 ALIGN_RATIO = 2.0
+#: algebraic grading towards the point of the disk where its maximum is sought
+#: (:func:`peak_offsets`): exponent and extent [rad of ``nu``, and of ``mu``]. A cusp of the
+#: surface temperature is a singularity of type ``rho^(1/2)`` (rho: distance from the point):
+#: with the geometric grading of a few cells around it (``ALIGN_RATIO``) the nodal value there
+#: converges with order 0.3-0.8 (measured, base cells 16-128); with a mesh size growing like
+#: ``rho^(1 - 1/PEAK_EXPONENT)`` out to ``PEAK_WIDTH`` with order ~1.3. At the rim the grid's
+#: own corner cells are flat and the nodal value converges with order 1; graded, with order 2.
+PEAK_EXPONENT = 4.0
+PEAK_WIDTH = 0.3
 
 
 def resolution(base: int, refine: int) -> int:
@@ -161,7 +171,37 @@ def _boundary_layer_nodes(first: float, h: float, growth: float = BL_GROWTH) -> 
     return np.cumsum(first * q ** np.arange(n + 1))
 
 
-def disk_aligned_nu(n_nu: int, radii, grading: int = 0) -> np.ndarray:
+def peak_offsets(h: float, width: float = PEAK_WIDTH, exponent: float = PEAK_EXPONENT) -> np.ndarray:
+    """Distances ``width (k/K)^exponent``, ``k = 0 .. K``, from a point: an algebraic grading.
+
+    ``K = ceil(width exponent / h)``, so that the last step (``~ width exponent / K``) is
+    at most the uniform step ``h`` it joins; the first step is ``width/K^exponent``.
+    """
+    if not (h > 0 and width > 0 and exponent >= 1):
+        raise ValueError(f"peak_offsets needs h > 0, width > 0, exponent >= 1, got {h}, {width}, {exponent}")
+    k_max = max(2, int(np.ceil(width * exponent / h)))
+    return width * (np.arange(k_max + 1) / k_max) ** exponent
+
+
+def _merge_peak(nodes: np.ndarray, centre: float, offsets: np.ndarray, lo: float, hi: float, h: float) -> np.ndarray:
+    """``nodes`` (increasing, ``lo`` .. ``hi``) with the graded nodes ``centre ± offsets``
+    added; existing nodes closer to a graded one than a third of its spacing are dropped (no
+    slivers), and so are graded nodes within a thousandth of ``h`` of an end."""
+    graded = np.unique(np.concatenate([centre - offsets, centre + offsets]))
+    graded = graded[(graded > lo + 1e-3 * h) & (graded < hi - 1e-3 * h)]
+    if graded.size == 0:
+        return nodes
+    spacing = np.diff(np.concatenate([[lo], graded, [hi]]))
+    local = np.minimum(spacing[:-1], spacing[1:])  # per graded node: its smaller neighbour step
+    j = np.clip(np.searchsorted(graded, nodes), 1, graded.size) - 1
+    jn = np.clip(j + 1, 0, graded.size - 1)
+    near = np.minimum(np.abs(nodes - graded[j]), np.abs(nodes - graded[jn]))
+    tol = np.minimum(local[j], local[jn]) / 3.0
+    keep = (near >= tol) | (nodes == lo) | (nodes == hi)
+    return np.unique(np.concatenate([nodes[keep], graded]))
+
+
+def disk_aligned_nu(n_nu: int, radii, grading: int = 0, peak: float | None = None) -> np.ndarray:
     """``nu`` nodes over ``[0, pi/2]``: the uniform ones plus lines through given disk radii.
 
     A line ``nu = arcsin(rho)`` puts disk nodes at ``r = rho a``: a step edge of a
@@ -169,7 +209,9 @@ def disk_aligned_nu(n_nu: int, radii, grading: int = 0) -> np.ndarray:
     (:doc:`/model/heat-3d`), becomes a node. Uniform nodes closer than ``h/3`` to an added one
     are dropped (no slivers). ``grading`` adds that many lines on either side of each
     added one, at distances ``h/r, h/r^2, ...`` with ``r = ALIGN_RATIO`` (a local
-    geometric grading towards the cusp).
+    geometric grading towards the cusp). ``peak`` (a radius in units of ``a``, where the
+    disk maximum is sought) adds lines at ``arcsin(peak) ± peak_offsets(h)``: the
+    algebraic grading that makes the nodal value at a cusp converge (:data:`PEAK_EXPONENT`).
 
     Parameters
     ----------
@@ -179,6 +221,8 @@ def disk_aligned_nu(n_nu: int, radii, grading: int = 0) -> np.ndarray:
         Disk radii in units of ``a``, in ``(0, 1)``.
     grading : int
         Extra lines on each side of each added line, ``>= 0``.
+    peak : float, optional
+        Radius in units of ``a`` in ``[0, 1]`` to grade towards (``None``: none).
 
     Returns
     -------
@@ -189,22 +233,26 @@ def disk_aligned_nu(n_nu: int, radii, grading: int = 0) -> np.ndarray:
     uniform = np.linspace(0.0, 0.5 * np.pi, n_nu + 1)
     rho = np.asarray(radii, dtype=float).ravel()
     rho = rho[(rho > 0.0) & (rho < 1.0)]
-    if rho.size == 0:
-        return uniform
-    extra = np.arcsin(rho)
-    offsets = [h * ALIGN_RATIO ** -(k + 1) for k in range(int(grading))]
-    added = np.concatenate([extra] + [extra + o for o in offsets] + [extra - o for o in offsets])
-    added = np.unique(added[(added > 0.0) & (added < 0.5 * np.pi)])
-    # merge added lines that coincide to rounding (mirror copies of the same edge)
-    added = added[np.concatenate([[True], np.diff(added) > 1e-9 * h])]
-    dist = np.min(np.abs(uniform[:, None] - added[None, :]), axis=1)
-    keep = (dist >= h / 3.0) | (uniform == 0.0) | (uniform == 0.5 * np.pi)
-    nu = np.unique(np.concatenate([uniform[keep], added]))
+    nu = uniform
+    if rho.size:
+        extra = np.arcsin(rho)
+        offsets = [h * ALIGN_RATIO ** -(k + 1) for k in range(int(grading))]
+        added = np.concatenate([extra] + [extra + o for o in offsets] + [extra - o for o in offsets])
+        added = np.unique(added[(added > 0.0) & (added < 0.5 * np.pi)])
+        # merge added lines that coincide to rounding (mirror copies of the same edge)
+        added = added[np.concatenate([[True], np.diff(added) > 1e-9 * h])]
+        dist = np.min(np.abs(uniform[:, None] - added[None, :]), axis=1)
+        keep = (dist >= h / 3.0) | (uniform == 0.0) | (uniform == 0.5 * np.pi)
+        nu = np.unique(np.concatenate([uniform[keep], added]))
+    if peak is not None:
+        if not (np.isfinite(peak) and 0.0 <= peak <= 1.0):
+            raise ValueError(f"peak must be a radius in units of a in [0, 1], got {peak!r}")
+        nu = _merge_peak(nu, float(np.arcsin(peak)), peak_offsets(h), 0.0, 0.5 * np.pi, h)
     return nu
 
 
 def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: float = 1.0,
-                  nu: np.ndarray | None = None) -> MeridianGrid:
+                  nu: np.ndarray | None = None, peak_width: float | None = None) -> MeridianGrid:
     """Graded oblate-spheroidal grid with ``n_nu`` cells over a quarter turn.
 
     Parameters
@@ -222,6 +270,11 @@ def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: 
     nu : ndarray, optional
         Explicit ``nu`` nodes (increasing, from 0 to pi/2), e.g. from
         :func:`disk_aligned_nu`; default ``n_nu`` uniform cells.
+    peak_width : float, optional
+        Grade the ``mu`` nodes algebraically from the surface (:func:`peak_offsets` with
+        this width, in place of the nodes below it and of ``mu_first``): with a
+        ``disk_aligned_nu(..., peak=...)`` grading this refines towards that point in
+        both directions. Steps below ``2e-4 h`` are merged into the first one.
 
     Returns
     -------
@@ -251,6 +304,12 @@ def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: 
     mu = mu_c * np.expm1(s / mu_c)
     mu[-1] = mu_max
     mu = np.concatenate([inner[:-1], mu])
+    if peak_width is not None:
+        if not (np.isfinite(peak_width) and 0.0 < peak_width < 0.5 * mu_max):
+            raise ValueError(f"peak_width must be in (0, {0.5 * mu_max:.3g}), got {peak_width!r}")
+        graded = peak_offsets(h, peak_width)
+        graded = np.concatenate([[0.0], graded[graded > 2e-4 * h]])
+        mu = np.concatenate([graded, mu[mu > peak_width + 0.5 * h]])
     if nu is None:
         nu = np.linspace(0.0, 0.5 * np.pi, n_nu + 1)
     else:
@@ -328,7 +387,7 @@ def _facets_with_nodes(mesh: skfem.Mesh, nodes: np.ndarray) -> np.ndarray:
 
 
 def meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float = MU_C, mu_first: float = 1.0,
-                  nu: np.ndarray | None = None) -> Mesh2D:
+                  nu: np.ndarray | None = None, peak_width: float | None = None) -> Mesh2D:
     """Axisymmetric mesh of the body ``z < 0`` inside the outer spheroid.
 
     Parameters
@@ -343,12 +402,14 @@ def meridian_mesh(n_nu: int = N_NU_2D, outer_radius: float = 20.0, mu_c: float =
         First ``mu`` step in units of the angular step (boundary-layer subdivision below 1).
     nu : ndarray, optional
         Explicit ``nu`` nodes (:func:`disk_aligned_nu`).
+    peak_width : float, optional
+        Algebraic ``mu`` grading from the surface (:func:`meridian_grid`).
 
     Returns
     -------
     Mesh2D
     """
-    grid = meridian_grid(n_nu, outer_radius, mu_c, mu_first, nu)
+    grid = meridian_grid(n_nu, outer_radius, mu_c, mu_first, nu, peak_width)
     n_mu, m = grid.mu.size - 1, grid.nu.size
     n_nu = m - 1
     r, z = grid.rz()

@@ -78,6 +78,9 @@ BOUNDARY_LAYER_PECLET = 10.0
 #: (axisymmetric), and the first radial step (units of the angular step) that goes with them
 ALIGN_GRADING = 6
 ALIGN_MU_FIRST = 1.0 / 64.0
+#: cells per quarter turn of the default axisymmetric mesh when it is graded towards the peak of
+#: the disk temperature (``peak``): the Pe = 0 check of real contacts meets 0.5 % on the maximum
+PEAK_BASE_CELLS = 64
 #: largest refinement level; the resulting cell count is also bounded (``mesh.MAX_N_NU_2D/3D``)
 REFINE_MAX = 8
 #: default outer radius of the axisymmetric mesh [units of a]
@@ -511,11 +514,29 @@ def _radial_weights(rho, radial_flux=None):
     return forms.radial_hat_loads(rho, flux)
 
 
-def _axisymmetric_disk(bc, n_nu, outer_radius, profile, solver, mu_c, radial_flux=None, nu=None, mu_first=1.0):
+def _peak_radius(peak, method, aligned, radial_flux):
+    """The validated ``peak`` of :func:`disk` (a radius in units of ``a``, or None)."""
+    if peak is None:
+        return None
+    if isinstance(peak, str):
+        if peak != "auto":
+            raise ValueError(f"peak must be 'auto', None or a radius in units of a in [0, 1], got {peak!r}")
+        if method != "axisymmetric" or not aligned or not callable(getattr(radial_flux, "peak_radius", None)):
+            return None
+        peak = radial_flux.peak_radius()
+    elif method != "axisymmetric":
+        raise ValueError("peak grading is for axisymmetric solves (peclet = 0); pass peak=None in 3D")
+    if isinstance(peak, bool) or not isinstance(peak, (int, float, np.floating)) or not 0.0 <= float(peak) <= 1.0:
+        raise ValueError(f"peak must be a radius in units of a in [0, 1], got {peak!r}")
+    return float(peak)
+
+
+def _axisymmetric_disk(bc, n_nu, outer_radius, profile, solver, mu_c, radial_flux=None, nu=None, mu_first=1.0,
+                       peak_width=None):
     """Scaled axisymmetric solve (a = lambda = 1, Delta T = 1 or q = 1)."""
     timings = {}
     t0 = time.perf_counter()
-    m = fmesh.meridian_mesh(n_nu, outer_radius, mu_c, mu_first=mu_first, nu=nu)
+    m = fmesh.meridian_mesh(n_nu, outer_radius, mu_c, mu_first=mu_first, nu=nu, peak_width=peak_width)
     mesh = m.mesh
     timings["mesh"] = time.perf_counter() - t0
 
@@ -737,6 +758,7 @@ def disk(
     mu_first: float | None = None,
     align: bool | None = None,
     align_grading: int | None = None,
+    peak: float | str | None = "auto",
 ) -> DiskResult:
     """Steady temperature of the half-space ``z < 0`` heated through a disk of radius ``a``.
 
@@ -817,6 +839,17 @@ def disk(
         axisymmetric (with a first radial step ``ALIGN_MU_FIRST``, so that
         the mesh is graded towards each cusp in both directions) and 0 in 3D
         (every extra line is a surface of revolution there).
+    peak : float, "auto" or None
+        Axisymmetric solves only: the disk radius in units of ``a`` (in ``[0, 1]``) where the
+        surface temperature peaks, to grade the mesh towards it in both directions
+        (:func:`fem_reference.mesh.peak_offsets`: the peak of a contact's ``T3`` sits on a
+        cusp, where the aligned mesh alone gives the maximum to ~2 %); ``"auto"`` (default)
+        takes ``radial_flux.peak_radius()`` for an aligned ``"radial-flux"`` solve whose flux
+        has one (a contact's heat: :meth:`mdrflash.conduction.StepProfile.peak_radius`), and
+        none otherwise; ``None``: no peak grading. At the rim (``peak = 1``) it matters as
+        much: the conformal grid's corner cells there are flat, and the nodal value at the rim
+        of a Neumann load converges only like ``h`` without it. With a peak grading the
+        default ``base_cells`` is ``PEAK_BASE_CELLS``.
 
     Returns
     -------
@@ -849,6 +882,12 @@ def disk(
         method = "axisymmetric" if pe == 0.0 else "3d"
     if method == "axisymmetric" and pe != 0.0:
         raise ValueError(f"method='axisymmetric' needs peclet = 0, got {peclet!r}")
+    if align is None:
+        align = method == "axisymmetric"
+    aligned = bc == "radial-flux" and bool(align) and callable(getattr(radial_flux, "singular_radii", None))
+    peak = _peak_radius(peak, method, aligned, radial_flux)
+    if base_cells is None and peak is not None:
+        base_cells = PEAK_BASE_CELLS
     refine, n_nu = _cells(refine, base_cells, three_d=method == "3d")
     a = _check_positive("radius", radius)
     lam = _check_positive("conductivity", conductivity)
@@ -869,9 +908,6 @@ def disk(
         outer_radius = OUTER_RADIUS_2D if method == "axisymmetric" else OUTER_RADIUS_3D
     outer_radius = _check_outer_radius(outer_radius)
     mu_c = fmesh.MU_C if mu_c is None else _check_positive("mu_c", mu_c)
-    if align is None:
-        align = method == "axisymmetric"
-    aligned = bc == "radial-flux" and bool(align) and callable(getattr(radial_flux, "singular_radii", None))
     if align_grading is None:
         align_grading = ALIGN_GRADING if method == "axisymmetric" else 0
     if mu_first is None:
@@ -887,14 +923,18 @@ def disk(
         if isinstance(align_grading, bool) or not isinstance(align_grading, (int, np.integer)) or not 0 <= align_grading <= 16:
             raise ValueError(f"align_grading must be an integer in [0, 16], got {align_grading!r}")
         nu = fmesh.disk_aligned_nu(n_nu, radial_flux.singular_radii(), int(align_grading))
-        if nu.size == n_nu + 1 and np.allclose(nu, np.linspace(0.0, 0.5 * np.pi, n_nu + 1)):
-            nu = None
+    if peak is not None:
+        nu = fmesh.disk_aligned_nu(n_nu, radial_flux.singular_radii() if aligned else [],
+                                   int(align_grading) if aligned else 0, peak=peak)
+    if nu is not None and nu.size == n_nu + 1 and np.allclose(nu, np.linspace(0.0, 0.5 * np.pi, n_nu + 1)):
+        nu = None
     if n_phi is None and method == "3d":
         n_phi = 2 * n_nu
 
     with single_threaded_blas():  # predictable run times on a shared 2-core machine
         if method == "axisymmetric":
-            out = _axisymmetric_disk(bc, n_nu, outer_radius, profile, solver, mu_c, radial_flux, nu, mu_first)
+            out = _axisymmetric_disk(bc, n_nu, outer_radius, profile, solver, mu_c, radial_flux, nu, mu_first,
+                                     None if peak is None else fmesh.PEAK_WIDTH)
         else:
             out = _three_d_disk(bc, pe, n_nu, outer_radius, profile, stabilization, n_phi, solver, mu_c,
                                 mu_first, radial_flux, nu)

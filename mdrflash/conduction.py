@@ -244,6 +244,14 @@ class StepProfile:
         return float(np.sum(c * (2.0 / (np.pi * a * a))
                             * (a * a * np.arcsin(np.clip(b / a, 0, 1)) + b * _sqrt_diff(a, b))))
 
+    def peak_radius(self) -> float:
+        """Where :meth:`temperature` peaks on the disk, in units of ``a`` (:meth:`disk_max`).
+
+        Read as a heat line density ``q1``, this is also where the disk temperature of the
+        MDR pair peaks at Pe = 0 (``T1 = q1/(2λ)`` has the same shape):
+        :func:`fem_reference.solve.disk` grades its mesh towards it."""
+        return self.disk_max(return_position=True)[1] / self.radius
+
     def disk_max(self, return_position: bool = False):
         """Maximum of ``T3(r)`` over the disk ``0 <= r <= a``.
 
@@ -992,7 +1000,10 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
     Each contact (:func:`contact_runs`) gets ``g = T̄(0)/T̄(Pe)`` of its own heat line
     density ``q1 = p_i/dx`` at ``Pe = v0 a/(2κ)`` — the shape-aware factor of
     :func:`peclet_conductance_factor`, evaluated through :func:`disk_mean_response`. Sites of
-    a contact conduct ``g`` times their elastomer conductance at rest. Where the paper power
+    a contact conduct ``g`` times their elastomer conductance at rest; with the continuum
+    scheme a segment whose contact part is ``L_i < dx`` conducts ``1 + (g - 1) L_i/dx`` times
+    it (its contact part at the contact's Pe, its free rest at rest), so that a site's factor
+    is continuous as its contact part appears or vanishes. Where the paper power
     makes a contact's heat change sign so that its signed mean response nearly cancels
     (net below :data:`SIGNED_HEAT_MIN` of the response of ``|q1|``), the distribution of
     ``|q1|`` gives the factor; a contact around the whole ring (full contact: no disk) keeps
@@ -1054,5 +1065,9 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
     den = np.where(signed, t1, a1)
     ok = finite & (num * den > 0.0)
     g_run = np.where(ok, num / np.where(ok, den, 1.0), 1.0)
-    g[cells] = g_run[run]
+    if part is None:
+        g[cells] = g_run[run]
+    else:  # the contact part conducts at Pe, the free rest of the segment at rest
+        part = np.asarray(part, dtype=float)
+        g[cells] = 1.0 + (g_run[run] - 1.0) * ((part[cells, 1] - part[cells, 0]) / dx)
     return g

@@ -9,7 +9,8 @@ its grid and its interpolation are those of :func:`mdrflash.conduction.disk_mean
 
 Cells: paper scheme ``[i dx - dx/2, i dx + dx/2]`` for a site in contact at its vertex
 (``part`` empty); continuum scheme ``[(i+1) dx - s2, (i+1) dx - s1]`` for a segment with a
-contact part ``(s1, s2)`` [m]. Neighbouring cells belong to one contact when they touch (paper:
+contact part ``(s1, s2)`` [m], whose factor is ``1 + (g - 1) (s2 - s1)/dx`` (its contact part
+conducts at the contact's Pe, the free rest of the segment at rest). Neighbouring cells belong to one contact when they touch (paper:
 both sites in contact; continuum: both segments have a part and the vertex between them is in
 contact).
 """
@@ -147,6 +148,10 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
             den = a1
         gr = num / den if num * den > 0.0 else 1.0
         for kk in range(k0, k1 + 1):
-            g[(start + kk) % n] = gr
+            ii = (start + kk) % n
+            if continuum:  # the contact part conducts at Pe, the free rest at rest
+                g[ii] = 1.0 + (gr - 1.0) * ((part[ii, 1] - part[ii, 0]) / dx)
+            else:
+                g[ii] = gr
         k = k1 + 1
     return pe_top

@@ -36,8 +36,12 @@ SCHEMES = ("paper", "continuum")
 CONDUCTANCES = ("winkler", "peclet")
 #: fixed point of the Péclet-aware conductance: iterations and the change of the site
 #: factors g (relative to their largest) below which the state is consistent with them
-PECLET_MAXIT = 20
+PECLET_MAXIT = 40
 PECLET_TOL = 1e-9
+#: Anderson mixing of the Péclet fixed point: differences of this many past iterates; rounds
+#: without a new smallest residual after which the fixed point is given up
+PECLET_DEPTH = 3
+PECLET_STALL = 8
 
 
 @dataclass
@@ -425,6 +429,10 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
         if ctx.thermal:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
+                # (a Péclet row starts from the Winkler state: starting from the factors of
+                # the isothermal state, as the continuum scheme does, cost the paper scheme
+                # more passes where its contact set jumps: 153 -> 259 per row at v̄ = 10,
+                # F̄ = 50, bench_peclet)
                 out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r],
                                               S[r], Fo[r], C[r], Theta[r])
                 if ctx.peclet:
@@ -436,7 +444,8 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
                         return (Theta[r] - 1.0) * ctx.site_conductance(g) * mat.T0
 
                     out[r], bad[r], g, Pres[r] = _peclet_loop(ctx, resolve, heat, C[r],
-                                                              lambda: None, out[r], bad[r])
+                                                              lambda: None, out[r], bad[r],
+                                                              np.ones(rows.shape[1]))
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
         kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0, vl, ctx.k,
@@ -486,24 +495,73 @@ def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
     return (z0, F, Fx, ncl, passes_prev + passes, st), bad
 
 
-def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad):
+def _anderson_step(gs, Gs):
+    """Next factors of the Péclet fixed point ``g = G(g)`` by Anderson mixing over the last
+    iterates (``gs``, ``Gs``: the factors solved with and those their states produce).
+
+    With one iterate it is the plain step ``G``. Otherwise it takes ``G_k - ΔG γ`` with ``γ``
+    minimising ``|f_k - Δf γ|`` (``f = G - g``, ``Δ`` the differences of successive iterates):
+    for a fixed point that contracts with an alternating sign (a site whose contact part
+    grows with its own factor: measured factors -0.5 to -0.6 per step) plain iteration needs
+    ~20 steps, this 6-10 (depth 3; depths 4-5 measured the same, 1 worse; restarting the
+    history where the residual grows was worse too). Sites whose factor is the same in every iterate keep it exactly (so
+    sites outside contacts keep g = 1 bit for bit). A step that is not finite or not positive
+    falls back to the plain one."""
+    G = Gs[-1]
+    if len(gs) < 2:
+        return G
+    # only sites whose factor moved in some iterate take part (contacts: a few % of the ring)
+    first = gs[0]
+    moved = np.zeros(G.shape, dtype=bool)
+    for a in gs[1:] + Gs:
+        moved |= a != first
+    idx = np.flatnonzero(moved)
+    f = [Gi[idx] - gi[idx] for gi, Gi in zip(gs, Gs)]
+    dF = np.stack([f[k + 1] - f[k] for k in range(len(f) - 1)], axis=1)
+    dG = np.stack([Gs[k + 1][idx] - Gs[k][idx] for k in range(len(Gs) - 1)], axis=1)
+    gamma, *_ = np.linalg.lstsq(dF, f[-1], rcond=None)
+    step = G[idx] - dG @ gamma
+    if not (np.all(np.isfinite(step)) and np.all(step > 0.0)):
+        return G
+    g = G.copy()
+    g[idx] = step
+    return g
+
+
+def _peclet_start(ctx, contact, p, part):
+    """Péclet factors of a row's isothermal state (contacts ``contact``/``part``, site powers
+    ``p`` [W]): the first iterate of the fixed point (:func:`_peclet_loop`)."""
+    from . import conduction
+    return conduction.site_peclet_factors(contact, p, ctx.dx, ctx.v0, ctx.material.diffusivity,
+                                          part)
+
+
+def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     """Fixed point of the Péclet-aware conductance for one coupled row.
 
     ``heat(g)`` gives the site powers [W] of the current state (solved with factors ``g``),
     ``contact``/``part()`` its contacts, ``resolve(Kc, out_row)`` re-solves the row with the
-    per-site couplings ``Kc`` from the current state. Iterates until the factors of the
+    per-site couplings ``Kc`` from the current state; ``out_row`` is the state solved with
+    ``g_start`` (continuum scheme: the factors of the row's isothermal state,
+    :func:`_peclet_start`, measured 5-20 % fewer passes than from the Winkler state; paper
+    scheme: all 1, the Winkler state). Iterates, with Anderson mixing over the
+    last :data:`PECLET_DEPTH` iterates (:func:`_anderson_step`), until the factors of the
     state it produced equal (to :data:`PECLET_TOL`) those it was solved with. Returns
     ``(out_row, bad, g, residual)``: ``residual = max |G(g) - g|/max G(g)`` of the returned
     state (G: the factors of its own contacts and heat). A row whose factors do not settle
-    in :data:`PECLET_MAXIT` iterations, or cycle (two contact configurations, each giving
-    the other's factors: two contacts that merge with one conductance and split with the
-    other — a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its residual.
+    in :data:`PECLET_MAXIT` iterations, or in :data:`PECLET_STALL` rounds without a new smallest
+    residual (the paper scheme's contact set is discrete: the mixing then hops between
+    configurations), or whose factors ``G`` alternate between two values
+    (two contact configurations, each giving the other's factors: e.g. two contacts that
+    merge with one conductance and split with the other — the factor of a contact jumps where
+    it merges, and a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its
+    residual.
     """
     from . import conduction
     mat = ctx.material
-    n = contact.shape[0]
-    g = np.ones(n)
-    g_before = None
+    g = np.asarray(g_start, dtype=float)
+    gs, Gs = [], []
+    best, since = np.inf, 0
     residual = np.nan
     for _ in range(PECLET_MAXIT):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
@@ -514,10 +572,18 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad):
         residual = float(np.max(np.abs(g_new - g)) / scale)
         if residual <= PECLET_TOL:
             return out_row, bad, g, residual
-        if g_before is not None and np.max(np.abs(g_new - g_before)) <= PECLET_TOL * scale:
-            break  # a two-cycle: no fixed point between these two configurations
-        g_before = g
-        g = g_new
+        if len(Gs) >= 2 and np.max(np.abs(g_new - Gs[-2])) <= PECLET_TOL * scale:
+            break  # G alternates between two contact configurations: no fixed point between them
+        if residual < best:
+            best, since = residual, 0
+        else:
+            since += 1
+            if since >= PECLET_STALL:
+                break  # no progress: the mixing hops between discrete contact configurations
+        gs.append(g)
+        Gs.append(g_new)
+        del gs[:-PECLET_DEPTH - 1], Gs[:-PECLET_DEPTH - 1]
+        g = _anderson_step(gs, Gs)
         out_row, bad = resolve(ctx.site_coupling(g), out_row)
     out_row = np.array(out_row, dtype=float)
     out_row[5] = kernels.ST_MAXIT
@@ -677,10 +743,21 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
         if ctx.thermal:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
-                out[r], bad[r] = _thermal_row_continuum(
-                    rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r], Fo[r], C[r], Lo[r],
-                    Po[r], So[r], Inv[r, :1], Theta[r])
-                if ctx.peclet:
+                if not ctx.peclet:
+                    out[r], bad[r] = _thermal_row_continuum(
+                        rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r], Fo[r], C[r], Lo[r],
+                        Po[r], So[r], Inv[r, :1], Theta[r])
+                else:
+                    # factors of the isothermal state's contacts and heat to start with, and
+                    # its temperatures with them as the warm start
+                    g0 = _peclet_start(ctx, C[r], pscale * Po[r], So[r] * ctx.dx)
+                    K_start = ctx.site_coupling(g0)
+                    np.clip(1.0 + K_start * Po[r], 2.0 * vl[3], _warm_start_max(mat),
+                            out=Theta[r])
+                    out[r], bad[r] = _thermal_row_continuum(
+                        rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r], Fo[r], C[r], Lo[r],
+                        Po[r], So[r], Inv[r, :1], Theta[r], Kc=K_start)
+
                     def resolve(Kc, prev, r=r, fr=fr):
                         return _thermal_row_continuum(
                             rows[r], slopes[r], ms[r], prev, fr, ctx, W[r], Fo[r], C[r], Lo[r],
@@ -688,7 +765,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
 
                     out[r], bad[r], g, Pres[r] = _peclet_loop(
                         ctx, resolve, lambda g, r=r: pscale * Po[r], C[r],
-                        lambda r=r: So[r] * ctx.dx, out[r], bad[r])
+                        lambda r=r: So[r] * ctx.dx, out[r], bad[r], g0)
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
         KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,

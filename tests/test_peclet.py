@@ -113,9 +113,56 @@ def test_factor_equals_the_shape_aware_factor_of_each_contact():
         if pe > conduction.PECLET_MAX:
             continue
         exact = float(conduction.peclet_conductance_factor(pe, profile=ct.heat))
-        assert g[ct.sites[0]] == pytest.approx(exact, rel=1e-3)
+        # a segment with contact part L conducts 1 + (g - 1) L/dx (docs/model/heat-3d.md)
+        part = r.contact_part[ct.sites]
+        length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
+        np.testing.assert_allclose(g[ct.sites], 1.0 + (exact - 1.0) * length / DX, rtol=1e-3)
         checked += 1
     assert checked >= 3
+
+
+def test_a_grazing_segment_has_a_continuous_factor():
+    """A segment whose contact part shrinks to nothing takes the factor 1 continuously (its
+    contact part conducts at the contact's Pe, its free rest at rest): the contact's heat and
+    extent are those of the state, only the contact part of one segment is varied."""
+    z = profile(2048, 0.7)
+    r = m.slide(z, DX, mat(), vbar=3.0, Fbar=5.0, scheme="continuum", isothermal=False)
+    kappa = 1e-9
+    part = r.contact_part.copy()
+    length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
+    edge = int(np.nonzero((length > 0.05 * DX) & ~r.contact)[0][0])  # a segment touching only partly
+    g0 = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, kappa, part)
+    vals = []
+    for frac in (1.0, 1e-3, 1e-6):
+        pt = part.copy()
+        s1, s2 = part[edge]
+        pt[edge] = (s1, s1 + frac * (s2 - s1))
+        vals.append(conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, kappa, pt)[edge])
+    assert vals[0] == g0[edge] and g0[edge] > 1.0
+    assert abs(vals[2] - 1.0) <= 1e-5 * (g0[edge] - 1.0) * DX / length[edge] + 1e-12
+
+
+@pytest.mark.parametrize("row, kappa, vbar, Fbar", [(3, 1e-7, 10.0, 50.0), (15, 1e-7, 10.0, 50.0),
+                                                    (5, 1e-9, 10.0, 5.0), (6, 1e-9, 10.0, 5.0)])
+def test_peclet_fixed_point_settles_where_it_used_to_cycle(row, kappa, vbar, Fbar):
+    """Regression (bench_peclet's realisations, n = 5000, H = 0.7, continuum): a grazing
+    segment flipped between touching with its contact's factor and not touching with g = 1
+    (rows 3, 15: residual 0.16, 0.32 after 20 rounds), or, with the continuous factor, the
+    plain iteration alternated and contracted by ~0.56 per round (rows 5, 6 at κ = 1e-9:
+    residual ~3e-5 after 20 rounds). With the continuous factor and the Anderson step the
+    state is consistent with its own contacts."""
+    from mdrflash import paper
+    from mdrflash.surface import self_affine_profiles
+    z = self_affine_profiles(5000, paper.DX, paper.RMS_HEIGHT, 0.7, row + 1, seed=1)[row]
+    mt = m.Material(paper.SHEAR_MODULUS, paper.VISCOSITY, lambda_star=paper.LAMBDA_STAR,
+                    diffusivity=kappa)
+    r = m.slide(z, paper.DX, mt, vbar=vbar, Fbar=Fbar, isothermal=False, scheme="continuum",
+                conductance="peclet")
+    assert r.converged and r.peclet_residual <= 1e-9
+    g = conduction.site_peclet_factors(r.contact, r.p, paper.DX, r.velocity, kappa, r.contact_part)
+    assert np.max(np.abs(g - r.peclet_factor)) <= 1e-8 * np.max(g)
+    C = 2 * paper.DX * mt.contact_conductivity(r.peclet_factor)
+    assert np.max(np.abs(r.T - mt.T0 - r.p / C)) <= 1e-12 * mt.T0
 
 
 @pytest.mark.parametrize("pe", [0.004, 0.05, 0.7, 6.0, 55.0, 700.0])

@@ -220,7 +220,7 @@ def run(quick=False, *, workdir=None, workers=None):
         outside.append([scheme, hurst, vbar, st.status.label, heat.heat_outside_contacts_fraction,
                         len(heat.contacts)])
         for c in heat.hottest(PE0_CONTACTS):
-            r0 = chain.contact_fem(c, 0.0, lam)  # axisymmetric, aligned default mesh
+            r0 = chain.contact_fem(c, 0.0, lam)  # axisymmetric default mesh (aligned, graded to the peak)
             w = c.winkler_disk()
             pe0_rows.append([scheme, hurst, vbar, int(c.sites.size), c.half_width, w["mean_dT"], w["max_dT"],
                              r0.mean_temperature, r0.max_temperature, r0.mean_temperature / w["mean_dT"] - 1,
@@ -273,11 +273,12 @@ def run(quick=False, *, workdir=None, workers=None):
                 float(np.max(np.abs(P0[:, 0]))), 5e-3, bool(np.max(np.abs(P0[:, 0])) <= 5e-3), criterion="<= tol",
                 detail="the FEM heated by the MDR flux q3 of the contact's heat returns the Winkler temperatures "
                        "mapped by T3 (:doc:`/model/heat-3d`)", digits=3, source=f"data/{NAME}_pe0.csv"),
-        C.check("pe0_max", "Pe = 0: |FEM max / T3 max − 1| on real contacts (default aligned mesh)",
-                float(np.max(np.abs(P0[:, 1]))), 3e-2, bool(np.max(np.abs(P0[:, 1])) <= 3e-2), criterion="<= tol",
-                detail="T3 peaks on a cusp (a step edge of the piecewise-constant heat) where P1 converges "
-                       "slowly: measured <= 2.6 % over 52 contacts on the default mesh, 1.1 % at base_cells=56; "
-                       "the issue's 0.5 % is not met for the maximum (finding pe0_max_target)",
+        C.check("pe0_max", "Pe = 0: |FEM max / T3 max − 1| on real contacts (default mesh, graded towards the peak)",
+                float(np.max(np.abs(P0[:, 1]))), 5e-3, bool(np.max(np.abs(P0[:, 1])) <= 5e-3), criterion="<= tol",
+                detail="T3 peaks on a cusp (a step edge of the piecewise-constant heat) or at the rim, where the "
+                       "P1 nodal value converges slowly on the aligned mesh alone (1.8 % worst over 36 test "
+                       "contacts); the default axisymmetric mesh is graded algebraically towards the peak "
+                       "(StepProfile.peak_radius; :doc:`/model/heat-3d`)",
                 digits=3, source=f"data/{NAME}_pe0.csv"),
         C.check("winkler_small_pe", "Pe = 0.01: |FEM mean / Winkler T3 mean − 1| (3D, corrected)",
                 worst_w_tiny, 2e-2, worst_w_tiny <= 2e-2, criterion="<= tol",
@@ -298,7 +299,7 @@ def run(quick=False, *, workdir=None, workers=None):
         C.finding("peclet_mean_all", f"Péclet-aware chain: worst |T̄3 / FEM mean − 1| for Pe <= {PE_TARGET:g}, all "
                   f"contacts ({'met' if worst_mean_all <= MEAN_TARGET else 'not met'})", worst_mean_all,
                   detail=f"{n_abs} contact row(s) where the paper power's heat changes sign so much (its signed "
-                  "disk response below SIGNED_HEAT_MIN = 10 % of that of |q1|) that the chain takes the factor of "
+                  "disk response below SIGNED_HEAT_MIN = 1 % of that of |q1|) that the chain takes the factor of "
                   "|q1|, which is not the factor of the 3D disk mean; the shape-aware factor of the signed heat "
                   "follows the FEM there too (finding fixed_heat_mean)", digits=3, headline=True, source=f"data/{NAME}_contacts.csv"),
         C.finding("peclet_max_target", f"issue target ({MAX_TARGET:.0%}) for the Péclet-aware maximum, Pe <= "
@@ -307,9 +308,6 @@ def run(quick=False, *, workdir=None, workers=None):
                   "trailing edge, where the material arrives preheated) falls much less than the mean; the target "
                   f"holds up to Pe = {max(pe_max_ok) if pe_max_ok else 0:.3g} here", digits=3, headline=True,
                   source=f"data/{NAME}_contacts.csv"),
-        C.finding("pe0_max_target", "issue target (0.5 %) for the FEM maximum at Pe = 0: worst |FEM max / T3 max − 1|",
-                  float(np.max(np.abs(P0[:, 1]))), detail="met for the mean, not for the maximum (cusps of T3)",
-                  digits=3, source=f"data/{NAME}_pe0.csv"),
         C.finding("winkler_mean_at_pe10", f"FEM / Winkler mean ratio at Pe = {PE_TARGET:g} (median over contacts)",
                   float(np.median(w_mean[top])) if np.any(top) else np.nan, digits=3, headline=True),
         C.finding("winkler_max_at_pe10", f"FEM / Winkler max ratio at Pe = {PE_TARGET:g} (median over contacts)",
@@ -361,7 +359,8 @@ def run(quick=False, *, workdir=None, workers=None):
     data = {"contacts": xr.Dataset({c: ("row", _column(rows, c).astype(float)) for c in num})}
     summary = (
         f"The FEM heated by the MDR flux of real chain contacts reproduces the mapped Winkler mean at rest "
-        f"(worst {np.max(np.abs(P0[:, 0])):.2%}) and the maximum to {np.max(np.abs(P0[:, 1])):.2%} (cusps of T3). "
+        f"(worst {np.max(np.abs(P0[:, 0])):.2%}) and the maximum to {np.max(np.abs(P0[:, 1])):.2%} (mesh graded "
+        f"towards the peak of T3). "
         f"With the elastomer streaming past the contact the 3D mean falls to "
         f"{np.median(w_mean[top]) if np.any(top) else np.nan:.2f} of the Winkler value at Pe = {PE_TARGET:g}. "
         f"The Péclet-aware chain, re-solved from each state's inputs, {'meets' if worst_mean <= MEAN_TARGET else 'misses'}"

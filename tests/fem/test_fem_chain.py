@@ -61,35 +61,74 @@ def test_disk_aligned_mesh_has_nodes_on_the_step_edges():
 # --------------------------------------------------------------------------- Pe = 0: FEM against T3
 
 
+def test_disk_aligned_mesh_graded_towards_the_peak():
+    h = 0.5 * np.pi / 40
+    nu = M.disk_aligned_nu(40, [0.25, 0.6], grading=2, peak=0.6)
+    c = np.arcsin(0.6)
+    assert np.min(np.abs(nu - c)) == 0.0 and np.min(np.abs(np.sin(nu) - 0.25)) < 1e-15
+    off = M.peak_offsets(h)
+    for o in off[1:]:  # a line at each algebraic distance L (k/K)^4 on either side
+        assert np.min(np.abs(nu - (c + o))) < 1e-14 and np.min(np.abs(nu - (c - o))) < 1e-14
+    assert off[-1] == pytest.approx(M.PEAK_WIDTH) and np.diff(off)[-1] <= h
+    mesh = M.meridian_mesh(40, 20.0, nu=nu, peak_width=M.PEAK_WIDTH)
+    mu = mesh.grid.mu
+    assert mu[1] > 2e-4 * h and np.all(np.diff(mu) > 0)
+    assert np.all(np.diff(mu[mu <= M.PEAK_WIDTH]) <= h * (1 + 1e-12))
+    x = mesh.mesh.p[:, mesh.mesh.t]
+    assert np.all(np.abs(np.linalg.det(np.moveaxis(x[:, 1:] - x[:, :1], -1, 0))) > 0)
+    with pytest.raises(ValueError, match="peak"):
+        M.disk_aligned_nu(40, [], peak=1.5)
+    with pytest.raises(ValueError, match="peak"):
+        solve.disk("radial-flux", radial_flux=C.StepProfile([0.0, 1.0], [1.0]), peak="centre")
+    with pytest.raises(ValueError, match="axisymmetric"):
+        solve.disk("radial-flux", radial_flux=C.StepProfile([0.0, 1.0], [1.0]), peclet=1.0, peak=0.5)
+
+
+def _nodal_error(sp, at, exact, **kw):
+    r = solve.disk("radial-flux", radial_flux=sp, **kw)
+    d = r.disk_nodes
+    k = np.argmin(np.abs(r.mesh.p[0, d] - at))
+    assert abs(r.mesh.p[0, d][k] - at) < 1e-12  # the point is a node
+    return abs(r.temperature_field[d][k] / exact - 1.0)
+
+
+def test_cusp_value_converges_with_the_peak_grading():
+    # T1 = 1/2 on |x| < 0.6 (λ = 1): T3 = 1/2 on r <= 0.6, cusp at 0.6 (docs/model/heat-3d.md)
+    sp = C.StepProfile([0.0, 0.6, 1.0], [1.0, 0.0])
+    graded = [_nodal_error(sp, 0.6, 0.5, base_cells=b, peak=0.6) for b in (16, 32, 64)]
+    plain = [_nodal_error(sp, 0.6, 0.5, base_cells=b, peak=None) for b in (16, 32, 64)]
+    order = np.log2(graded[0] / graded[-1]) / 2  # measured 1.47 (1.64, 1.30 per halving)
+    order_plain = np.log2(plain[0] / plain[-1]) / 2  # measured 0.56
+    assert graded[2] < graded[1] < graded[0] and order > 1.2 and order_plain < 0.8
+    assert graded[-1] < 2.5e-3 < plain[-1]  # measured 0.21 % against 1.08 %
+
+
+def test_rim_value_converges_with_the_peak_grading():
+    # the isothermal disk's flux (T1 = 1/2 everywhere): T3 = 1/2 up to the rim
+    sp = C.StepProfile([0.0, 1.0], [1.0])
+    graded = [_nodal_error(sp, 1.0, 0.5, base_cells=b, peak=1.0) for b in (16, 32, 64)]
+    plain = [_nodal_error(sp, 1.0, 0.5, base_cells=b, peak=None) for b in (16, 32, 64)]
+    assert np.log2(graded[0] / graded[-1]) / 2 > 1.8  # measured 1.92 (1.07 without)
+    assert graded[-1] < 2e-3 < plain[-1]  # measured 0.12 % against 0.85 %
+
+
 @pytest.mark.parametrize("hurst", [0.0, 0.7, 2.0])
 @pytest.mark.parametrize("power", ["paper", "dissipated"])
-def test_fem_fed_with_chain_contact_heat_returns_t3_at_rest(hurst, power):
+@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+def test_fem_fed_with_chain_contact_heat_returns_t3_at_rest(hurst, power, scheme):
     # docs/model/heat-3d.md: the FEM heated by the MDR flux q3 of a real contact returns the Winkler
-    # temperatures mapped by T3 (mean and maximum), to its mesh error
-    heat = C.chain_contacts(paper_state(hurst, power=power))
+    # temperatures mapped by T3 (mean and maximum) within 0.5 % on the default mesh
+    heat = C.chain_contacts(paper_state(hurst, power=power, scheme=scheme))
     for contact in heat.hottest(3):
         r = chain.contact_fem(contact, 0.0, MAT.lambda_star)
         w = contact.winkler_disk()
         assert r.method == "axisymmetric"
         assert r.heat_flow == pytest.approx(contact.heat_flow, rel=1e-11)
-        assert r.mean_temperature == pytest.approx(w["mean_dT"], rel=5e-3)  # measured <= 0.23 % (52 contacts)
-        # the maximum sits on a cusp of T3 (a step edge of the piecewise-constant heat), where P1
-        # converges slowly: measured <= 2.6 % over 52 contacts on the default aligned mesh, 1.1 %
-        # with base_cells=56 (the 0.5 % is not met for the maximum: the report's check_fem_state states it)
-        assert r.max_temperature == pytest.approx(w["max_dT"], rel=3e-2)
-
-
-@pytest.mark.slow
-def test_maximum_at_a_cusp_converges_with_the_mesh():
-    sp = C.StepProfile([0.0, 0.6, 1.0], [1.0, 0.0])  # T3 = 1/2 on r <= 0.6 (λ = 1), cusp at 0.6
-    errs = []
-    for base in (40, 80, 120):
-        r = solve.disk("radial-flux", radial_flux=sp, base_cells=base, align_grading=12, mu_first=1 / 4096)
-        d = r.disk_nodes
-        at = np.argmin(np.abs(r.mesh.p[0, d] - 0.6))
-        errs.append(abs(r.temperature_field[d][at] - 0.5))
-    assert errs[2] < errs[1] < errs[0]
-    assert errs[-1] < 2e-3  # 0.4 % of the cusp value
+        assert r.mean_temperature == pytest.approx(w["mean_dT"], rel=5e-3)
+        # the maximum sits on a cusp of T3 or at the rim; the default mesh is graded towards
+        # it (StepProfile.peak_radius): measured <= 0.25 % over 36 paper-scheme contacts
+        # (1.8 % without the grading)
+        assert r.max_temperature == pytest.approx(w["max_dT"], rel=5e-3)
 
 
 # --------------------------------------------------------------------------- Pe > 0
@@ -210,7 +249,14 @@ def test_state_cli_end_to_end_on_a_saved_state(state_files, tmp_path, scheme):
         w = twin.winkler_disk()
         assert pa["mean_dT"] == pytest.approx(w["mean_dT"], rel=1e-12)
         assert pa["max_dT"] == pytest.approx(w["max_dT"], rel=1e-12)
-        assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
+        if scheme == "paper":
+            assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
+        else:  # a segment with contact part L conducts 1 + (g - 1) L/dx (docs/model/heat-3d.md)
+            part = re.contact_part[twin.sites]
+            length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
+            # (to the fixed point's tolerance: the factors are those the state was solved with)
+            np.testing.assert_allclose(re.peclet_factor[twin.sites], 1.0 + (pa["factor"] - 1.0) * length / re.dx,
+                                       rtol=0, atol=m.solver.PECLET_TOL * np.max(re.peclet_factor) * 10)
         # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
         assert pa["factor"] == pytest.approx(C.peclet_conductance_factor(pa["peclet"], profile=twin.heat), rel=2e-3)
         assert pa["factor"] > 1.0 and pa["mean_dT"] < c["winkler"]["mean_dT"]
