@@ -15,9 +15,11 @@ Per contact, each ``{"mean_dT", "max_dT"}`` [K] of the disk:
 ``peclet_aware``
     The same for the Péclet-aware chain, ``slide(..., conductance="peclet")`` solved from the
     state's own inputs with ``Material.diffusivity = κ`` (a real re-solve, self-consistent with
-    its contact extents), plus ``factor``, the re-solved ``peclet_factor`` of the contact, and
-    ``signed_factor``, the shape-aware factor of the contact's signed heat (they differ where the
-    paper power makes the heat change sign so much that the chain takes the factor of ``|q1|``;
+    its contact extents), plus ``factor``, the re-solved ``peclet_factor`` of the contact
+    (continuum scheme: that of its fully touching segments, see :func:`_factor`),
+    ``signed_factor``, the shape-aware factor of the contact's signed heat with every segment
+    at that factor, and ``factor_rule``, ``"signed"`` or ``"abs(q1)"`` (where the paper power
+    makes the heat change sign so much that the chain takes the factor of ``|q1|``;
     ``heat_net_over_abs`` is ``∫q1/∫|q1|`` of the symmetrised heat).
 ``peclet_fixed_heat``
     A second, clearly labelled estimate: the state's ``T3`` divided by the shape-aware factor
@@ -315,9 +317,12 @@ def _factor(res, contact):
     (1 and 0 for Winkler).
 
     Paper scheme: the mean of the sites' ``peclet_factor``. Continuum scheme: a segment whose
-    contact part ``L_i < dx`` conducts ``1 + (g - 1) L_i/dx`` (:doc:`/model/heat-3d`), so the
-    contact's ``g`` is recovered per site as ``1 + (g_i - 1) dx/L_i``; the value is that of
-    the site with the longest contact part and the spread that of the recovered values."""
+    contact part is ``L_i`` conducts ``1 + (g - 1) w_i``, ``w_i = min(1, L_i/(PARTIAL_RAMP
+    dx))`` (:doc:`/model/heat-3d`), so the contact's ``g`` is recovered per site as
+    ``1 + (g_i - 1)/w_i``; the value is that of the site with the longest contact part and
+    the spread that of the recovered values."""
+    from mdrflash import conduction
+
     g = getattr(res, "peclet_factor", None)
     if g is None:
         return 1.0, 0.0
@@ -330,12 +335,14 @@ def _factor(res, contact):
     ok = length > 0.0
     if not ok.any():
         return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
-    run = 1.0 + (vals[ok] - 1.0) * (res.dx / length[ok])
+    w = np.minimum(length[ok] / (conduction.PARTIAL_RAMP * res.dx), 1.0)
+    run = 1.0 + (vals[ok] - 1.0) / w
     return float(run[np.argmax(length[ok])]), float(np.max(run) - np.min(run))
 
 
 def _part(contact, res, v0, kappa):
     from mdrflash import conduction
+    from mdrflash.conduction import StepProfile
 
     w = contact.winkler_disk()
     g, spread = _factor(res, contact)
@@ -350,6 +357,12 @@ def _part(contact, res, v0, kappa):
         # the shape-aware factor of the contact's signed heat: the chain's own factor differs from it
         # where the kernel falls back to the distribution of |q1| (signed heat that nearly cancels)
         out["signed_factor"] = float(conduction.peclet_conductance_factor(pe, profile=h))
+        # the chain's rule (conduction.site_peclet_factors): the signed heat unless its mean
+        # response nearly cancels, then |q1|
+        t0, t1 = h.moving_disk_mean(0.0, 1.0), h.moving_disk_mean(pe, 1.0)
+        a0 = StepProfile(h.edges, np.abs(h.values)).moving_disk_mean(0.0, 1.0)
+        signed = t0 * t1 > 0.0 and abs(t0) >= conduction.SIGNED_HEAT_MIN * a0
+        out["factor_rule"] = "signed" if signed else "abs(q1)"
     return out
 
 
@@ -383,7 +396,8 @@ def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat
     if not ch["converged"]:
         entry["status"] = res.status.label  # a usable jump state (or the state's own status)
     if getattr(res, "conductance", "winkler") == "peclet":
-        entry.update(factor=p["factor"], factor_spread=p["factor_spread"], signed_factor=p.get("signed_factor"))
+        entry.update(factor=p["factor"], factor_spread=p["factor_spread"], signed_factor=p.get("signed_factor"),
+                     factor_rule=p.get("factor_rule"))
     entry["heat_net_over_abs"] = p["heat_net_over_abs"]
     entry.update(centre=p["centre"], half_width=p["half_width"], peclet=p["peclet"], heat_flow=p["heat_flow"],
                  sites=p["sites"])

@@ -866,6 +866,11 @@ PECLET_TABLE_FILE = "data/peclet_mean_table.npz"
 PECLET_CHAIN_MAX = 1000.0
 #: below this fraction of the response of |q1|, a contact's signed heat is taken to cancel
 SIGNED_HEAT_MIN = 0.01
+#: continuum scheme: a segment whose contact part L is shorter than this fraction of dx
+#: takes its contact's factor in proportion, ``1 + (g - 1) L/(PARTIAL_RAMP dx)`` (continuous
+#: as the part vanishes), and the contact's ``g`` is solved so that its mean disk temperature
+#: is still that of the moving disk (docs/model/heat-3d.md)
+PARTIAL_RAMP = 1.0
 
 
 def build_peclet_mean_table(path=None, *, n_beta=2049, nodes_per_decade=16, pe_min=1e-2,
@@ -1001,9 +1006,11 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
     density ``q1 = p_i/dx`` at ``Pe = v0 a/(2κ)`` — the shape-aware factor of
     :func:`peclet_conductance_factor`, evaluated through :func:`disk_mean_response`. Sites of
     a contact conduct ``g`` times their elastomer conductance at rest; with the continuum
-    scheme a segment whose contact part is ``L_i < dx`` conducts ``1 + (g - 1) L_i/dx`` times
-    it (its contact part at the contact's Pe, its free rest at rest), so that a site's factor
-    is continuous as its contact part appears or vanishes. Where the paper power
+    scheme a segment whose contact part ``L_i`` is shorter than ``PARTIAL_RAMP dx`` conducts
+    ``1 + (g - 1) L_i/(PARTIAL_RAMP dx)`` times it, so that a site's factor is continuous as
+    its contact part appears or vanishes, and the contact's ``g`` solves
+    ``Σ_i A_i/(1 + (g - 1) w_i) = T̄(Pe)`` (``A_i`` its cells' static responses, ``w_i`` their
+    ramp weights), so that its mean is still the moving disk's. Where the paper power
     makes a contact's heat change sign so that its signed mean response nearly cancels
     (net below :data:`SIGNED_HEAT_MIN` of the response of ``|q1|``), the distribution of
     ``|q1|`` gives the factor; a contact around the whole ring (full contact: no disk) keeps
@@ -1032,7 +1039,8 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
                            np.ascontiguousarray(p, dtype=float),
                            np.empty((0, 2)) if part is None else np.ascontiguousarray(part, float),
                            float(dx), float(velocity), float(diffusivity), float(lnpe[0]),
-                           float(lnpe[1] - lnpe[0]), dyn, SIGNED_HEAT_MIN, PECLET_CHAIN_MAX, g)
+                           float(lnpe[1] - lnpe[0]), dyn, SIGNED_HEAT_MIN, PECLET_CHAIN_MAX,
+                           PARTIAL_RAMP, g)
         if top > PECLET_CHAIN_MAX:
             raise ParameterError(f"Péclet number of a contact must be in [0, {PECLET_CHAIN_MAX:g}],"
                                  f" got {top:.4g} (check the diffusivity and velocity)")
@@ -1067,7 +1075,32 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
     g_run = np.where(ok, num / np.where(ok, den, 1.0), 1.0)
     if part is None:
         g[cells] = g_run[run]
-    else:  # the contact part conducts at Pe, the free rest of the segment at rest
+    else:  # a vanishing contact part takes the factor in proportion (PARTIAL_RAMP), the
+        # contact's g keeps its mean that of the moving disk
         part = np.asarray(part, dtype=float)
-        g[cells] = 1.0 + (g_run[run] - 1.0) * ((part[cells, 1] - part[cells, 0]) / dx)
+        w = np.minimum((part[cells, 1] - part[cells, 0]) / (PARTIAL_RAMP * dx), 1.0)
+        resp = np.where(signed[run], q1, np.abs(q1)) * d0
+        for j in np.flatnonzero(ok):
+            on = run == j
+            g_run[j] = _mean_preserving_factor(resp[on], w[on], den[j], g_run[j])
+        g[cells] = 1.0 + (g_run[run] - 1.0) * w
     return g
+
+
+def _mean_preserving_factor(resp, w, target, g0):
+    """``g`` with ``Σ resp/(1 + (g - 1) w) = target`` by Newton from ``g0`` (the twin of
+    :func:`mdrflash.kernels_peclet._mean_preserving`)."""
+    g = g0
+    for _ in range(50):
+        d = 1.0 + (g - 1.0) * w
+        f = np.sum(resp / d) - target
+        df = -np.sum(resp * w / (d * d))
+        if df == 0.0:
+            return g0
+        step = f / df
+        g -= step
+        if not g > 0.0:
+            return g0
+        if abs(step) <= 1e-14 * g:
+            return g
+    return g0

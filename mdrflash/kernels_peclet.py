@@ -9,8 +9,10 @@ its grid and its interpolation are those of :func:`mdrflash.conduction.disk_mean
 
 Cells: paper scheme ``[i dx - dx/2, i dx + dx/2]`` for a site in contact at its vertex
 (``part`` empty); continuum scheme ``[(i+1) dx - s2, (i+1) dx - s1]`` for a segment with a
-contact part ``(s1, s2)`` [m], whose factor is ``1 + (g - 1) (s2 - s1)/dx`` (its contact part
-conducts at the contact's Pe, the free rest of the segment at rest). Neighbouring cells belong to one contact when they touch (paper:
+contact part ``(s1, s2)`` [m], whose factor is ``1 + (g - 1) w``, ``w = min(1, (s2 - s1)/(ramp
+dx))`` (``ramp``: :data:`mdrflash.conduction.PARTIAL_RAMP`; continuous as the part vanishes),
+with the contact's ``g`` solved so that the contact's mean is still that of the moving disk,
+``Σ A_i/(1 + (g - 1) w_i) = T̄(Pe)`` (``A_i`` the cells' static responses). Neighbouring cells belong to one contact when they touch (paper:
 both sites in contact; continuum: both segments have a part and the vertex between them is in
 contact).
 """
@@ -61,7 +63,32 @@ def _F(x, c, a, pe, nb, lnpe0, dlnpe, npe, dyn):
 
 
 @njit(cache=True, nogil=True)
-def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max, g):
+def _mean_preserving(resp, wts, start, k0, k1, n, target, g0):
+    """The ``g`` with ``Σ_i resp_i/(1 + (g - 1) w_i) = target`` over the run's cells ``k0..k1``
+    (ring order from ``start``), by Newton from ``g0 = Σ resp/target`` (the value for all
+    ``w_i = 1``); ``g0`` if it does not converge to 1e-14 in 50 steps or leaves ``g > 0``."""
+    g = g0
+    for _ in range(50):
+        f = -target
+        df = 0.0
+        for kk in range(k0, k1 + 1):
+            ii = (start + kk) % n
+            d = 1.0 + (g - 1.0) * wts[ii]
+            f += resp[ii] / d
+            df -= resp[ii] * wts[ii] / (d * d)
+        if df == 0.0:
+            return g0
+        step = f / df
+        g -= step
+        if not g > 0.0:
+            return g0
+        if abs(step) <= 1e-14 * g:
+            return g
+    return g0
+
+
+@njit(cache=True, nogil=True)
+def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max, ramp, g):
     """Fill ``g`` (one factor per site, 1 outside contacts). ``part`` is ``(n, 2)`` [m] for
     the continuum scheme, empty for the paper's. Returns the largest Pe of a contact (the
     caller refuses values above ``pe_max``; then ``g`` is incomplete)."""
@@ -74,6 +101,8 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
     has = np.zeros(n, dtype=np.bool_)
     lo = np.empty(n)
     hi = np.empty(n)
+    wts = np.empty(n if continuum else 0)
+    resp = np.empty(n if continuum else 0)
     for i in range(n):
         if continuum:
             s1 = part[i, 0]
@@ -147,11 +176,23 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
             num = a0
             den = a1
         gr = num / den if num * den > 0.0 else 1.0
-        for kk in range(k0, k1 + 1):
-            ii = (start + kk) % n
-            if continuum:  # the contact part conducts at Pe, the free rest at rest
-                g[ii] = 1.0 + (gr - 1.0) * ((part[ii, 1] - part[ii, 0]) / dx)
-            else:
-                g[ii] = gr
+        if continuum and num * den > 0.0:
+            # ramp weights of the cells and their static responses A_i (q1 or |q1| as above)
+            for kk in range(k0, k1 + 1):
+                ii = (start + kk) % n
+                sh = L if ii < start else 0.0
+                w = (part[ii, 1] - part[ii, 0]) / (ramp * dx)
+                wts[ii] = w if w < 1.0 else 1.0
+                q1 = p[ii] / dx
+                d0 = (_F(hi[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn)
+                      - _F(lo[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn))
+                resp[ii] = (q1 if num == t0 else abs(q1)) * d0
+            gr = _mean_preserving(resp, wts, start, k0, k1, n, den, gr)
+            for kk in range(k0, k1 + 1):
+                ii = (start + kk) % n
+                g[ii] = 1.0 + (gr - 1.0) * wts[ii]
+        else:
+            for kk in range(k0, k1 + 1):
+                g[(start + kk) % n] = gr
         k = k1 + 1
     return pe_top

@@ -98,27 +98,37 @@ def test_compiled_factors_equal_the_numpy_twin(scheme, hurst, power):
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(a)
 
 
-def test_factor_equals_the_shape_aware_factor_of_each_contact():
-    """The per-site factor is the shape-aware ``peclet_conductance_factor`` of the contact's
-    own heat (exact Fourier form) to the table's interpolation error (1e-3)."""
+@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+def test_factor_gives_each_contact_the_moving_disk_mean(scheme):
+    """The Péclet-aware chain's disk mean of every contact (T̄3 of its own temperatures) is the
+    exact moving-disk mean of its own heat (Fourier form) to the table's interpolation error
+    (1e-3): paper scheme with one shape-aware factor per contact; continuum scheme with its
+    partly touching segments weighted (docs/model/heat-3d.md), the contact's factor solved so
+    that the mean is kept."""
     z = profile(2048, 0.7)
-    r = m.slide(z, DX, mat(), vbar=3.0, Fbar=5.0, scheme="continuum", power="dissipated",
-                isothermal=False)
-    kappa = 1e-8
-    g = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, kappa, r.contact_part)
+    kappa = 1e-9  # Pe ~ 0.1-3 (v̄ = 1: the paper scheme's factors settle here)
+    r = m.slide(z, DX, mat(diffusivity=kappa), vbar=1.0, Fbar=5.0, scheme=scheme, power="dissipated",
+                isothermal=False, conductance="peclet")
     heat = conduction.chain_contacts(r)
-    checked = 0
+    checked = partial = 0
     for ct in heat.contacts:
         pe = ct.peclet(r.velocity, kappa)
-        if pe > conduction.PECLET_MAX:
+        if pe > conduction.PECLET_MAX or ct.full_ring:
             continue
-        exact = float(conduction.peclet_conductance_factor(pe, profile=ct.heat))
-        # a segment with contact part L conducts 1 + (g - 1) L/dx (docs/model/heat-3d.md)
-        part = r.contact_part[ct.sites]
-        length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
-        np.testing.assert_allclose(g[ct.sites], 1.0 + (exact - 1.0) * length / DX, rtol=1e-3)
+        exact = ct.heat.moving_disk_mean(pe, r.material.lambda_star)
+        assert ct.temperature.disk_mean() == pytest.approx(exact, rel=1e-3)
         checked += 1
+        if scheme == "continuum":
+            part = r.contact_part[ct.sites]
+            length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
+            partial += int(np.any(length < 0.999 * DX))
+        else:
+            assert np.ptp(r.peclet_factor[ct.sites]) == 0.0  # one factor per contact
+            assert r.peclet_factor[ct.sites[0]] == pytest.approx(
+                float(conduction.peclet_conductance_factor(pe, profile=ct.heat)), rel=1e-3)
     assert checked >= 3
+    if scheme == "continuum":
+        assert partial >= 2  # the weighted segments are exercised
 
 
 def test_a_grazing_segment_has_a_continuous_factor():
@@ -136,7 +146,10 @@ def test_a_grazing_segment_has_a_continuous_factor():
     for frac in (1.0, 1e-3, 1e-6):
         pt = part.copy()
         s1, s2 = part[edge]
-        pt[edge] = (s1, s1 + frac * (s2 - s1))
+        if np.isclose(s1, 0.0, atol=1e-15 * DX) or s1 <= DX - s2:  # keep the end that touches the next cell
+            pt[edge] = (s1, s1 + frac * (s2 - s1))
+        else:
+            pt[edge] = (s2 - frac * (s2 - s1), s2)
         vals.append(conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, kappa, pt)[edge])
     assert vals[0] == g0[edge] and g0[edge] > 1.0
     assert abs(vals[2] - 1.0) <= 1e-5 * (g0[edge] - 1.0) * DX / length[edge] + 1e-12

@@ -108,8 +108,8 @@ def _contact_rows(key, out):
         if p.get("mean_dT") is None:
             pst = f"no numbers: {p.get('status', p.get('match', 'failed'))}"
         g, gs = _get(p, "factor"), _get(p, "signed_factor")
-        rule = "-" if not np.isfinite(g) or not np.isfinite(gs) else \
-            "signed" if abs(g / gs - 1.0) <= SIGNED_RTOL else "abs(q1)"
+        rule = p.get("factor_rule") or ("-" if not np.isfinite(g) or not np.isfinite(gs) else
+                                        "signed" if abs(g / gs - 1.0) <= SIGNED_RTOL else "abs(q1)")
         rows.append([scheme, hurst, vbar, status, out["diffusivity"], c["index"], c["sites"], c["half_width"],
                      c["peclet"], _get(w, "fem_over_chain", "mean"), _get(w, "fem_over_chain", "max"), pst,
                      p.get("match", "-"), _get(p, "peclet"), g, gs, rule, _get(p, "heat_net_over_abs"),

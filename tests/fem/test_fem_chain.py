@@ -251,14 +251,20 @@ def test_state_cli_end_to_end_on_a_saved_state(state_files, tmp_path, scheme):
         assert pa["max_dT"] == pytest.approx(w["max_dT"], rel=1e-12)
         if scheme == "paper":
             assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
-        else:  # a segment with contact part L conducts 1 + (g - 1) L/dx (docs/model/heat-3d.md)
+            # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
+            assert pa["factor"] == pytest.approx(C.peclet_conductance_factor(pa["peclet"], profile=twin.heat),
+                                                 rel=2e-3)
+        else:  # a segment with contact part L conducts 1 + (g - 1) min(1, L/(ramp dx)) (docs/model/heat-3d.md)
             part = re.contact_part[twin.sites]
             length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
+            w = np.minimum(length / (C.PARTIAL_RAMP * re.dx), 1.0)
             # (to the fixed point's tolerance: the factors are those the state was solved with)
-            np.testing.assert_allclose(re.peclet_factor[twin.sites], 1.0 + (pa["factor"] - 1.0) * length / re.dx,
+            np.testing.assert_allclose(re.peclet_factor[twin.sites], 1.0 + (pa["factor"] - 1.0) * w,
                                        rtol=0, atol=m.solver.PECLET_TOL * np.max(re.peclet_factor) * 10)
-        # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
-        assert pa["factor"] == pytest.approx(C.peclet_conductance_factor(pa["peclet"], profile=twin.heat), rel=2e-3)
+        # either way the chain's disk mean is the exact moving-disk mean of its own heat (table: 1e-3)
+        assert pa["mean_dT"] == pytest.approx(twin.heat.moving_disk_mean(pa["peclet"], st.material.lambda_star),
+                                              rel=2e-3)
+        assert pa["factor_rule"] == "signed"
         assert pa["factor"] > 1.0 and pa["mean_dT"] < c["winkler"]["mean_dT"]
         # the 3D half-space of the state's heat is cooler than the Winkler disk; the Péclet-aware chain
         # meets its own FEM mean (issue target 5 %; measured <= 0.3 %, coarse mesh here)
