@@ -1088,19 +1088,17 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
 
 
 def _mean_preserving_factor(resp, w, target, g0):
-    """``g`` with ``Σ resp/(1 + (g - 1) w) = target`` by Newton from ``g0`` (the twin of
-    :func:`mdrflash.kernels_peclet._mean_preserving`)."""
-    g = g0
-    for _ in range(50):
-        d = 1.0 + (g - 1.0) * w
-        f = np.sum(resp / d) - target
-        df = -np.sum(resp * w / (d * d))
-        if df == 0.0:
-            return g0
-        step = f / df
-        g -= step
-        if not g > 0.0:
-            return g0
-        if abs(step) <= 1e-14 * g:
-            return g
-    return g0
+    """``g`` with ``Σ resp/(1 + (g - 1) w) = target`` (the twin of
+    :func:`mdrflash.kernels_peclet._mean_preserving`, by SciPy's secant method from ``g0``;
+    ``g0`` if that fails or leaves ``g > 0``)."""
+    from scipy.optimize import root_scalar
+
+    def excess(g):
+        return float(np.sum(resp / (1.0 + (g - 1.0) * w)) - target)
+
+    try:
+        sol = root_scalar(excess, x0=g0, x1=g0 * (1.0 + 1e-6), method="secant", xtol=1e-15 * g0,
+                          rtol=1e-15, maxiter=100)
+    except (ZeroDivisionError, FloatingPointError):
+        return g0
+    return float(sol.root) if sol.converged and sol.root > 0.0 else g0
