@@ -505,8 +505,10 @@ def _anderson_step(gs, Gs):
     grows with its own factor: measured factors -0.5 to -0.6 per step) plain iteration needs
     ~20 steps, this 6-10 (depth 3; depths 4-5 measured the same, 1 worse; restarting the
     history where the residual grows was worse too). Sites whose factor is the same in every iterate keep it exactly (so
-    sites outside contacts keep g = 1 bit for bit). A step that is not finite or not positive
-    falls back to the plain one."""
+    sites outside contacts keep g = 1 bit for bit). The mixing's correction is limited to the
+    size of the current residual (a trust region: measured 4 instead of 5 non-converged rows
+    of 20 at v̄ = 10, F̄ = 50, κ = 1e-9, continuum), and a step that is not finite or not
+    positive falls back to the plain one."""
     G = Gs[-1]
     if len(gs) < 2:
         return G
@@ -520,7 +522,14 @@ def _anderson_step(gs, Gs):
     dF = np.stack([f[k + 1] - f[k] for k in range(len(f) - 1)], axis=1)
     dG = np.stack([Gs[k + 1][idx] - Gs[k][idx] for k in range(len(Gs) - 1)], axis=1)
     gamma, *_ = np.linalg.lstsq(dF, f[-1], rcond=None)
-    step = G[idx] - dG @ gamma
+    corr = dG @ gamma
+    # trust region: the mixing moves no site further from G than the current residual (keeps
+    # an ill-conditioned or noisy history from throwing the factors far off)
+    limit = float(np.max(np.abs(f[-1])))
+    size = float(np.max(np.abs(corr))) if corr.size else 0.0
+    if size > limit > 0.0:
+        corr *= limit / size
+    step = G[idx] - corr
     if not (np.all(np.isfinite(step)) and np.all(step > 0.0)):
         return G
     g = G.copy()
