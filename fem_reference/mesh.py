@@ -172,7 +172,7 @@ def _boundary_layer_nodes(first: float, h: float, growth: float = BL_GROWTH) -> 
 
 
 def peak_offsets(h: float, width: float = PEAK_WIDTH, exponent: float = PEAK_EXPONENT) -> np.ndarray:
-    """Distances ``width (k/K)^exponent``, ``k = 0 .. K``, from a point: an algebraic grading.
+    """Distances ``width (k/K)^exponent`` for k from 0 to K from a point: an algebraic grading.
 
     ``K = ceil(width exponent / h)``, so that the last step (``~ width exponent / K``) is
     at most the uniform step ``h`` it joins; the first step is ``width/K^exponent``.
