@@ -504,8 +504,8 @@ def _anderson_step(gs, Gs):
     for a fixed point that contracts with an alternating sign (a site whose contact part
     grows with its own factor: measured factors -0.5 to -0.6 per step) plain iteration needs
     ~20 steps, this 6-10 (depth 3; depths 4-5 measured the same, 1 worse; restarting the
-    history where the residual grows was worse too). Sites whose factor is the same in every iterate keep it exactly (so
-    sites outside contacts keep g = 1 bit for bit). The mixing's correction is limited to the
+    history where the residual grows was worse too). Sites whose factor is the same in every
+    iterate keep it exactly (so sites outside contacts keep g = 1 bit for bit). The mixing's correction is limited to the
     size of the current residual (a trust region: measured 4 instead of 5 non-converged rows
     of 20 at v̄ = 10, F̄ = 50, κ = 1e-9, continuum), and a step that is not finite or not
     positive falls back to the plain one."""
@@ -537,9 +537,11 @@ def _anderson_step(gs, Gs):
     return g
 
 
-def _peclet_start(ctx, contact, p, part):
-    """Péclet factors of a row's isothermal state (contacts ``contact``/``part``, site powers
-    ``p`` [W]): the first iterate of the fixed point (:func:`_peclet_loop`)."""
+def _site_factors(ctx, contact, p, part):
+    """Péclet factors of a state's contacts (``contact``/``part``) and site powers ``p`` [W]
+    (:func:`mdrflash.conduction.site_peclet_factors` with the row's spacing, velocity and
+    diffusivity): the iterates of :func:`_peclet_loop` and, for the continuum scheme, its
+    start from the isothermal state."""
     from . import conduction
     return conduction.site_peclet_factors(contact, p, ctx.dx, ctx.v0, ctx.material.diffusivity,
                                           part)
@@ -552,7 +554,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     ``contact``/``part()`` its contacts, ``resolve(Kc, out_row)`` re-solves the row with the
     per-site couplings ``Kc`` from the current state; ``out_row`` is the state solved with
     ``g_start`` (continuum scheme: the factors of the row's isothermal state,
-    :func:`_peclet_start`, measured 5-20 % fewer passes than from the Winkler state; paper
+    :func:`_site_factors`, measured 5-20 % fewer passes than from the Winkler state; paper
     scheme: all 1, the Winkler state). Iterates, with Anderson mixing over the
     last :data:`PECLET_DEPTH` iterates (:func:`_anderson_step`), until the factors of the
     state it produced equal (to :data:`PECLET_TOL`) those it was solved with. Returns
@@ -566,8 +568,6 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     it merges, and a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its
     residual.
     """
-    from . import conduction
-    mat = ctx.material
     g = np.asarray(g_start, dtype=float)
     gs, Gs = [], []
     best, since = np.inf, 0
@@ -575,8 +575,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     for _ in range(PECLET_MAXIT):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
             return out_row, bad, g, residual
-        g_new = conduction.site_peclet_factors(contact, heat(g), ctx.dx, ctx.v0,
-                                               mat.diffusivity, part())
+        g_new = _site_factors(ctx, contact, heat(g), part())
         scale = np.max(g_new)
         residual = float(np.max(np.abs(g_new - g)) / scale)
         if residual <= PECLET_TOL:
@@ -759,7 +758,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                 else:
                     # factors of the isothermal state's contacts and heat to start with, and
                     # its temperatures with them as the warm start
-                    g0 = _peclet_start(ctx, C[r], pscale * Po[r], So[r] * ctx.dx)
+                    g0 = _site_factors(ctx, C[r], pscale * Po[r], So[r] * ctx.dx)
                     K_start = ctx.site_coupling(g0)
                     np.clip(1.0 + K_start * Po[r], 2.0 * vl[3], _warm_start_max(mat),
                             out=Theta[r])
