@@ -922,8 +922,7 @@ def disk(
     if aligned:
         if isinstance(align_grading, bool) or not isinstance(align_grading, (int, np.integer)) or not 0 <= align_grading <= 16:
             raise ValueError(f"align_grading must be an integer in [0, 16], got {align_grading!r}")
-        nu = fmesh.disk_aligned_nu(n_nu, radial_flux.singular_radii(), int(align_grading))
-    if peak is not None:
+    if aligned or peak is not None:
         nu = fmesh.disk_aligned_nu(n_nu, radial_flux.singular_radii() if aligned else [],
                                    int(align_grading) if aligned else 0, peak=peak)
     if nu is not None and nu.size == n_nu + 1 and np.allclose(nu, np.linspace(0.0, 0.5 * np.pi, n_nu + 1)):
