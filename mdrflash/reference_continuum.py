@@ -114,6 +114,14 @@ changed sign and solve with ``brentq`` between it and the previous point. A tria
 ``φ`` is not finite and positive ends the range. No sign change in range:
 :class:`~mdrflash.errors.ConvergenceError` "no positive self-consistent temperature at site
 i".
+
+Folds: where a site's equation has several roots (strong heating), this rule and the
+kernels' may take different ones, and :func:`solve_force_thermal` (brentq on ``Σ f(z0)``)
+raises where the target lies in the jump that the end of a root makes. The kernels then
+follow the self-consistent states through the fold (:doc:`/model/continuum`, "Folds"); the
+twin does not repeat that search (nested root finding over whole passes, some 10³ passes of
+this slow code at n = 5000), it checks its result: :func:`site_residuals` evaluates every
+site equation of a given state whichever root each site took.
 """
 
 import math
@@ -618,6 +626,44 @@ def thermal_state(z, dx, z0, tau0, v0, kp, phi, T0, cond, power, ratio=THETA_RAT
     state["site_residual"] = max(abs(theta[i] - 1.0 - pw[i] / (conds[i] * T0))
                                  for i in range(n))
     return state
+
+
+def site_residuals(z, dx, z0, tau0, v0, kp, phi, T0, cond, power, theta):
+    """Residuals ``θ_i - 1 - p_i(θ_i)/(C_i T0)`` of every site equation in a given state.
+
+    The state is the one of :func:`steady_state` at ``z0`` with ``ℓ_i = τ0 φ(θ_i) v0``: no
+    root is chosen, so a state of the kernels is checked whichever root each site took
+    (at a fold of a site's equation, :doc:`/model/continuum`, the kernels' force control can
+    end on the middle or the hot root, which :func:`site_theta` may not select).
+
+    Parameters
+    ----------
+    z, dx, z0, tau0, v0, kp, phi, T0, cond, power
+        As in :func:`thermal_state`.
+    theta : sequence of float
+        Reduced temperatures ``θ_i = T_i/T0``, one per site, each with ``φ(θ_i)`` finite and
+        positive.
+
+    Returns
+    -------
+    residuals : list of float
+        One per site.
+    state : dict
+        :func:`steady_state` at ``z0`` and those ``ℓ_i``.
+    """
+    z = _profile(z)
+    n = len(z)
+    T0 = check_finite_positive("T0", T0)
+    conds = _as_list("cond", cond, n)
+    if power not in _POWER_KEYS:
+        raise ParameterError(f"power must be 'paper' or 'dissipated', got {power!r}")
+    th = [_finite("theta", t) for t in theta]
+    if len(th) != n:
+        raise ParameterError(f"theta must have one value per site ({n}), got {len(th)}")
+    ell_of = _ell_of(check_finite_positive("tau0", tau0), phi, check_finite_positive("v0", v0))
+    state = steady_state(z, dx, z0, [ell_of(t) for t in th], kp, v0)
+    pw = state[_POWER_KEYS[power]]
+    return [th[i] - 1.0 - pw[i] / (conds[i] * T0) for i in range(n)], state
 
 
 def solve_force_thermal(z, dx, tau0, v0, kp, phi, T0, cond, power, FN, z0_lo, z0_hi,

@@ -504,6 +504,31 @@ def test_force_controlled_thermal_solve(power):
     assert_identities(st, v0)
 
 
+def test_site_residuals_of_a_state():
+    """:func:`site_residuals` evaluates every site equation at given temperatures: zero to
+    rounding at the twin's own self-consistent state (same numbers as ``site_residual``),
+    the offset itself at a site whose θ is moved off its root, and bad input is refused."""
+    z = profile(48, 0.7, seed=17)
+    v0 = velocity(1.0)
+    phi = rc.activation_phi(8.67)
+    iso = rc.steady_state(z, DX, 0.0, TAU0 * v0, KP, v0)
+    cond = max(iso["p_dissipated"]) / (0.05 * T0)
+    st = rc.thermal_state(z, DX, 0.0, TAU0, v0, KP, phi, T0, cond, "dissipated")
+    res, state = rc.site_residuals(z, DX, 0.0, TAU0, v0, KP, phi, T0, cond, "dissipated",
+                                   st["theta"])
+    assert max(abs(v) for v in res) == pytest.approx(st["site_residual"], abs=1e-15)
+    assert state["F"] == st["F"]
+    hot = int(np.argmax(st["theta"]))
+    moved = list(st["theta"])
+    moved[hot] += 1e-3
+    res2, _ = rc.site_residuals(z, DX, 0.0, TAU0, v0, KP, phi, T0, cond, "dissipated", moved)
+    assert res2[hot] == pytest.approx(1e-3, rel=0.5)  # the segment's power moves with θ too
+    with pytest.raises(m.ParameterError, match="one value per site"):
+        rc.site_residuals(z, DX, 0.0, TAU0, v0, KP, phi, T0, cond, "dissipated", moved[:-1])
+    with pytest.raises(m.ParameterError, match="power"):
+        rc.site_residuals(z, DX, 0.0, TAU0, v0, KP, phi, T0, cond, "heat", moved)
+
+
 def test_no_self_consistent_temperature_raises():
     """φ ≡ 1 and the paper model: a contact site on a falling slope has p < 0; with a small
     conductance its root 1 + p/(C T0) lies below θ = 0.05."""
