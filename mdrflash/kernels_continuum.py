@@ -510,6 +510,11 @@ def solve_force(z, slope, m, t, k, FN, rtol, maxit):
 # exact partial derivatives.
 
 MIXED_MAXIT = 200
+# root choice per site of a pass (:func:`thermal_pass_pinned`): the pass's rule, the root
+# reached from the warm start, or a prescribed temperature
+PIN_NONE = 0
+PIN_NEAREST = 1
+PIN_THETA = 2
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -519,6 +524,19 @@ def _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z):
     if paper:
         return Dl * fk + Ef, Dl * fk_t + Ef_t, Dl * fk_z + Ef_z
     return Pd + Ef, Pd_t + Ef_t, Pd_z + Ef_z
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _site_g(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th):
+    """A segment's site residual ``g(θ) = θ - 1 - K P(θ)``, its exact ``dg/dθ = 1 - K
+    (∂P/∂t) t0 φ'(θ)`` and ``φ(θ)``."""
+    ph = _phi(th, vl)
+    t = t0 * ph
+    x = 1.0 / t
+    (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z, _, _, _, _, _, _, _) = _segment(
+        da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
+    P, P_t, _ = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z)
+    return th - 1.0 - K * P, 1.0 - K * P_t * t0 * _dphi(th, ph, vl), ph
 
 
 @njit(cache=True, nogil=True)
@@ -538,13 +556,7 @@ def _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0):
     th = min(max(th0, lo + 1e-3 * (1.0 - lo)), 0.5 * (1.0 + hi))
     last = False
     for _ in range(MIXED_MAXIT):
-        ph = _phi(th, vl)
-        t = t0 * ph
-        x = 1.0 / t
-        (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z, _, _, _, _, _, _, _) = _segment(
-            da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
-        P, P_t, _ = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, Ef, Ef_t, Ef_z)
-        g = th - 1.0 - K * P
+        g, dg, ph = _site_g(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th)
         if last or abs(g) <= 4.0 * EPS * th:
             return th, ph, True
         if g < 0.0:
@@ -553,7 +565,6 @@ def _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0):
         else:
             hi = th
             hi_ok = True
-        dg = 1.0 - K * P_t * t0 * _dphi(th, ph, vl)
         nxt = th - g / dg if dg > 0.0 else np.nan
         if not (nxt > lo and nxt < hi):
             if g < 0.0 and not hi_ok:
@@ -567,6 +578,43 @@ def _mixed_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0):
                 return th, ph, lo_ok and hi_ok
         elif abs(nxt - th) <= NEWTON_TOL * th:
             last = True
+        th = nxt
+    return th, _phi(th, vl), False
+
+
+@njit(cache=True, nogil=True)
+def _nearest_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0):
+    """The root of ``g(θ) = θ - 1 - K P(θ)`` that Newton's method reaches from ``th0``,
+    whatever the sign of ``dg/dθ`` there (so also a middle root of a folded equation,
+    which :func:`_mixed_root` does not take): Newton steps until one changes the sign of
+    ``g``, then bisection-safeguarded Newton inside that bracket. Converged as
+    :func:`_mixed_root`. Returns ``(θ, φ, ok)``; not ok where an iterate leaves the
+    admissible range or the iteration does not converge."""
+    th = th0
+    a = np.nan  # the bracket [a, b] once g changed sign, g(a) < 0 < g(b)
+    b = np.nan
+    prev = np.nan
+    gprev = 0.0
+    last = False
+    for _ in range(MIXED_MAXIT):
+        g, dg, ph = _site_g(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th)
+        if last or abs(g) <= 4.0 * EPS * th:
+            return th, ph, True
+        if a == a:
+            if g < 0.0:
+                a = th
+            else:
+                b = th
+        elif prev == prev and (g < 0.0) != (gprev < 0.0):
+            a, b = (th, prev) if g < 0.0 else (prev, th)
+        nxt = th - g / dg if dg != 0.0 else np.nan
+        if a == a and not (nxt > min(a, b) and nxt < max(a, b)):
+            nxt = 0.5 * (a + b)
+        if not (nxt > vl[3] and nxt < vl[4]):
+            break
+        last = abs(nxt - th) <= NEWTON_TOL * th
+        prev = th
+        gprev = g
         th = nxt
     return th, _phi(th, vl), False
 
@@ -633,6 +681,33 @@ def _thermal_segment(da, di, Dl, wa, sa, inc, t0, x0, vl, K, paper, th0):
 
 
 @njit(cache=True, nogil=True)
+def _pinned_segment(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0, mode):
+    """:func:`_thermal_segment` with another root choice (:func:`thermal_pass_pinned`):
+    ``mode`` :data:`PIN_NEAREST`, the root :func:`_nearest_root` reaches from ``th0`` (at a
+    folded equation the one the warm start is on, the middle one too); :data:`PIN_THETA`,
+    no root: ``θ = th0`` is prescribed and does not move with ``z0``. Returns the outputs of
+    :func:`_thermal_segment` and the site's residual ``g = θ - 1 - K P`` with ``dg/dz0`` at
+    fixed ``θ``; ``dθ/dz0 = K P_z/(1 - K P_t t_θ)`` for :data:`PIN_NEAREST` wherever the
+    denominator is not ~0 (negative on a middle root), 0 for :data:`PIN_THETA`."""
+    if mode == PIN_THETA:
+        th = th0
+        ok = th > vl[3] and th < vl[4]
+        ph = _phi(th, vl) if ok else 1.0
+    else:
+        th, ph, ok = _nearest_root(da, di, Dl, wa, sa, inc, t0, vl, K, paper, th0)
+    t = t0 * ph
+    x = 1.0 / t
+    (fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z, wb, wb_t, wb_z, outc, Li, s1,
+     s2) = _segment(da, di, Dl, t, x, math.exp(-x), wa, sa, inc)
+    Pi, P_t, P_z = _power(paper, Dl, fk, fk_t, fk_z, Pd, Pd_t, Pd_z, ef, Ef_t, Ef_z)
+    t_th = t0 * _dphi(th, ph, vl)
+    den = 1.0 - K * P_t * t_th
+    dth = K * P_z / den if abs(den) > 1e-12 and mode == PIN_NEAREST else 0.0
+    return (th, ok, fk, fk_z + fk_t * t_th * dth, wb, wb_z + wb_t * t_th * dth, outc, Li, Pi,
+            ef, s1, s2, th - 1.0 - K * Pi, -K * P_z)
+
+
+@njit(cache=True, nogil=True)
 def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, S):
     """One exact steady pass at fixed ``z0`` with every segment at its own temperature.
 
@@ -644,10 +719,37 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
 
     Weakly heated free segments (most of them) take the paper kernel's series for the free
     root (:func:`mdrflash.kernels._free_series`) when the whole segment stays free at it;
-    every other segment goes through :func:`_thermal_segment`.
+    every other segment goes through :func:`_thermal_segment`. Every site takes the root of
+    the pass's rule (docs: model/continuum, "Thermal states"); :func:`thermal_pass_pinned`
+    chooses others at some sites.
+    """
+    F, dF, Fx, Et, st, bad, _, _ = thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                       paper, theta, w, s, f, c, L, P, S, None)
+    return F, dF, Fx, Et, st, bad
+
+
+@njit(cache=True, nogil=True)
+def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, S,
+                        modes):
+    """:func:`thermal_pass` with other root choices at some sites.
+
+    ``modes``: None (every site on the pass's rule; the compiled pass is then
+    :func:`thermal_pass`'s, numba prunes the branches on ``modes is None``), or one code per
+    site: :data:`PIN_NONE` the pass's rule; :data:`PIN_NEAREST` the root of the site's
+    equation that Newton's method reaches from its warm start ``theta[i]``
+    (:func:`_nearest_root`: where the equation has several roots, the one the warm start is
+    on, the middle one too; docs: model/continuum, "Folds"); :data:`PIN_THETA` (one site at
+    most) ``θ_i = theta[i]`` is prescribed, and the site's equation holds only up to the
+    returned residual. Returns
+    ``(F, dF/dz0, Fx, E_free, status, bad_site, g, dg/dz0)``: the totals as
+    :func:`thermal_pass` (``dF/dz0`` at fixed prescribed ``θ``) and the residual
+    ``g = θ - 1 - K P`` of the :data:`PIN_THETA` site with its total derivative along
+    ``z0`` at fixed ``θ`` (``θ - 1`` and 0 where nothing touches; 0, 0 without one).
     """
     n = z.shape[0]
     per_site = Kc.shape[0] == n
+    g_pin = 0.0
+    dg_pin = 0.0
     dm = z[m] + z0
     if dm <= 0.0:
         for i in range(n):
@@ -659,8 +761,13 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
             P[i] = 0.0
             S[i, 0] = np.nan
             S[i, 1] = np.nan
-            theta[i] = 1.0
-        return 0.0, 0.0, 0.0, 0.0, 0, -1
+            if modes is None:
+                theta[i] = 1.0
+            elif modes[i] == PIN_THETA:
+                g_pin = theta[i] - 1.0  # p = 0: the prescribed θ stays
+            else:
+                theta[i] = 1.0
+        return 0.0, 0.0, 0.0, 0.0, 0, -1, g_pin, 0.0
     x0 = 1.0 / t0
     e0 = math.exp(-x0)
     c_fast, a1, a2, a3, b1, b2 = _free_series(x0, vl)
@@ -691,7 +798,11 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
         for i in range(i0, i1, -1):
             di = z[i] + z0
             Ki = Kc[i] if per_site else K0
-            if not inc and Ki == K0:
+            if modes is None:
+                mode = PIN_NONE
+            else:
+                mode = modes[i]
+            if not inc and Ki == K0 and mode == PIN_NONE:
                 u2 = wa * wa
                 if u2 < 1e-290:
                     u2 = 0.0  # below 1e-145 m: keep u² out of subnormal (slow) arithmetic
@@ -728,8 +839,15 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
                     sa = sb
                     da = di
                     continue
-            (th, ok, fk, dfk, wb, sb, outc, Li, Pi, ef, s1, s2) = _thermal_segment(
-                da, di, di - da, wa, sa, inc, t0, x0, vl, Ki, paper, theta[i])
+            if mode == PIN_NONE:
+                (th, ok, fk, dfk, wb, sb, outc, Li, Pi, ef, s1, s2) = _thermal_segment(
+                    da, di, di - da, wa, sa, inc, t0, x0, vl, Ki, paper, theta[i])
+            else:
+                (th, ok, fk, dfk, wb, sb, outc, Li, Pi, ef, s1, s2, gi, dgi) = _pinned_segment(
+                    da, di, di - da, wa, sa, inc, t0, vl, Ki, paper, theta[i], mode)
+                if mode == PIN_THETA:
+                    g_pin = gi
+                    dg_pin = dgi
             if not ok and status == 0:
                 status = ST_NO_TEMPERATURE
                 bad = i
@@ -756,7 +874,7 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
     if not inc and status == 0:
         status = ST_MAXIT  # the vertex of largest d must be in contact: broken invariant
         bad = m
-    return k * F, k * dF, k * Fx, Etot, status, bad
+    return k * F, k * dF, k * Fx, Etot, status, bad, g_pin, dg_pin
 
 
 @njit(cache=True, nogil=True)
