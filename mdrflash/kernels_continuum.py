@@ -511,7 +511,8 @@ def solve_force(z, slope, m, t, k, FN, rtol, maxit):
 
 MIXED_MAXIT = 200
 # root choice per site of a pass (:func:`thermal_pass_pinned`): the pass's rule, the root
-# reached from the warm start, or a prescribed temperature
+# reached from the warm start, or a prescribed temperature (the fold search of
+# :func:`solve_force_thermal`, docs: model/continuum, "Folds")
 PIN_NONE = 0
 PIN_NEAREST = 1
 PIN_THETA = 2
@@ -878,6 +879,166 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
 
 
 @njit(cache=True, nogil=True)
+def _fold_site(m, lo_theta, hi_theta):
+    """The site where a thermal force jump happens: the first one in pass order (``m-1``,
+    ``m-2``, ... wrapping) whose θ differs between the two sides of the jump by more than
+    1e-3 of the largest difference (the sites before it differ at rounding level, those
+    after it only through it). -1 where the two sides have the same temperatures."""
+    n = lo_theta.shape[0]
+    big = 0.0
+    for i in range(n):
+        big = max(big, abs(lo_theta[i] - hi_theta[i]))
+    if not big > 0.0:
+        return -1
+    for j in range(1, n + 1):
+        i = (m - j) % n
+        if abs(lo_theta[i] - hi_theta[i]) > 1e-3 * big:
+            return i
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _pinned_indentation(z, slope, m, k, t0, vl, K0, Kc, paper, modes, site, th, z0, zl, zh,
+                        maxit, theta, w, s, f, c, L, P, S):
+    """The indentation at which site ``site`` (``modes[site] = PIN_THETA``), at the
+    prescribed temperature ``th``, meets its own equation, the other sites on their
+    ``modes`` (:func:`thermal_pass_pinned`): a bracketed Newton iteration on the site's
+    residual ``g(z0)`` (exact slope at fixed θ) from ``z0``, inside ``(zl, zh)`` where
+    ``g(zl) > 0 > g(zh)`` (bisection where Newton leaves it). Converged when
+    ``|g| <= 4 ε θ`` or the Newton step is below the rounding of ``z0``; the arrays then hold
+    that state. Returns ``(z0, F, Fx, E_free, passes, ok)``; not ok where a pass fails or the
+    iteration does not converge within ``maxit`` passes."""
+    passes = 0
+    while passes < maxit:
+        theta[site] = th
+        F, _, Fx, Et, st, _, g, dg = thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                         paper, theta, w, s, f, c, L, P, S,
+                                                         modes)
+        passes += 1
+        if st != 0:
+            break
+        if abs(g) <= 4.0 * EPS * th:
+            return z0, F, Fx, Et, passes, True
+        if g > 0.0:
+            zl = z0
+        else:
+            zh = z0
+        nxt = z0 - g / dg if dg < 0.0 else np.nan
+        if abs(nxt - z0) <= 4.0 * EPS * abs(z0):
+            return z0, F, Fx, Et, passes, True
+        if not (nxt > zl and nxt < zh):
+            nxt = 0.5 * (zl + zh)
+            if nxt <= zl or nxt >= zh:
+                break  # the bracket closed without a root
+        z0 = nxt
+    return z0, 0.0, 0.0, 0.0, passes, False
+
+
+#: the fold search (:func:`_fold_search`): folds in a row that it follows; a bracket on a
+#: site's θ narrower than FOLD_CLOSE (relative) across which ``Σ f`` still differs by more
+#: than FOLD_GAP ``F_N`` holds a jump (a continuous ``Σ f`` would differ by ~1e-8 ``F_N``)
+FOLD_STAGES = 6
+FOLD_CLOSE = 1e-9
+FOLD_GAP = 1e-5
+
+
+@njit(cache=True, nogil=True)
+def _fold_search(z, slope, m, k, t0, vl, K0, Kc, paper, FN, tol, lo, Flo, lo_theta, hi, Fhi,
+                 hi_theta, maxit, theta, w, s, f, c, L, P, S):
+    """Force control across folds of site equations (docs: model/continuum, "Folds").
+
+    ``[lo, hi]`` is closed to rounding on a jump of ``Σ f(z0)`` (``Flo < FN < Fhi``, the
+    temperatures of the two passes in ``lo_theta``, ``hi_theta``), made at one site ``j``
+    (:func:`_fold_site`) whose followed root ends there. The self-consistent states near the
+    fold form one continuous curve (the cold branch, the middle root, the hot branch)
+    parametrised by ``θ_j``: for each ``θ_j`` between its values on the two sides, the
+    indentation where site ``j``'s equation holds is :func:`_pinned_indentation` (the other
+    sites on the pass's rule). ``Σ f`` is continuous along it, ``< FN`` at one end and
+    ``> FN`` at the other, so an Illinois (modified regula falsi) iteration on ``θ_j`` meets
+    ``FN``; the other sites start from the upper side's temperatures. Where ``Σ f`` jumps
+    along that curve too (another site folds as ``θ_j`` moves: the bracket on ``θ_j``
+    closes to rounding), site ``j`` keeps the root it is on (:data:`PIN_NEAREST`) and the
+    search goes on the same way along the temperature of the site that jumps (which may be
+    one followed before), up to :data:`FOLD_STAGES` stages of ``maxit`` passes at most.
+    Returns ``(found, z0, F, Fx, E_free, passes, site)`` (``site`` the first folding site);
+    when found the arrays hold that state, every site equation holds (the prescribed site's
+    to ``4 ε θ`` or the rounding of ``z0``) and ``|F - FN| <= tol``. Not found where the
+    temperatures of the two sides are equal, where the folding site's θ is not above 1 on
+    both sides (the bracket of :func:`_pinned_indentation` assumes heating), where a pass
+    fails or a budget ends, and where a jump along the curve is not another site's (the
+    indentation itself jumps).
+    """
+    n = z.shape[0]
+    modes = np.zeros(n, dtype=np.int64)  # PIN_NONE everywhere
+    ta_all = lo_theta.copy()  # θ of the states at the two ends of the current bracket
+    tb_all = hi_theta.copy()
+    ra = Flo - FN  # the force residuals at the two ends
+    rb = Fhi - FN
+    za = lo
+    zb = hi
+    zfloor = -z[m]  # nothing touches: g = θ_j - 1 > 0
+    zceil = hi + (z[m] - np.min(z))
+    passes = 0
+    first = -1
+    prev = -1
+    for _ in range(FOLD_STAGES):
+        j = _fold_site(m, ta_all, tb_all)
+        if first < 0:
+            first = j
+        if j < 0 or j == prev:
+            break
+        ta = ta_all[j]
+        tb = tb_all[j]
+        if not (ta > 1.0 and tb > 1.0):
+            break
+        if prev >= 0:
+            modes[prev] = PIN_NEAREST  # the site of the stage before keeps its root
+        modes[j] = PIN_THETA
+        prev = j
+        theta[:] = tb_all
+        fa = ra  # the Illinois iteration's (modified) end values
+        fb = rb
+        side = 0
+        same = 0  # steps in a row that moved the same end
+        budget = passes + maxit
+        while passes < budget:
+            th = (ta * fb - tb * fa) / (fb - fa)
+            if same >= 3 or not (th > min(ta, tb) and th < max(ta, tb)):
+                th = 0.5 * (ta + tb)  # bisection where regula falsi stalls (a jump inside)
+            near_a = abs(th - ta) < abs(th - tb)
+            theta[:] = ta_all if near_a else tb_all
+            z0, F, Fx, Et, used, ok = _pinned_indentation(
+                z, slope, m, k, t0, vl, K0, Kc, paper, modes, j, th, za if near_a else zb,
+                zfloor, zceil, budget - passes, theta, w, s, f, c, L, P, S)
+            passes += used
+            if not ok:
+                return False, z0, F, Fx, Et, passes, first
+            fc = F - FN
+            if abs(fc) <= tol:
+                return True, z0, F, Fx, Et, passes, first
+            if fc < 0.0:
+                ta, fa, ra, za = th, fc, fc, z0
+                ta_all[:] = theta
+                if side == -1:
+                    fb *= 0.5
+                same = same + 1 if side == -1 else 0
+                side = -1
+            else:
+                tb, fb, rb, zb = th, fc, fc, z0
+                tb_all[:] = theta
+                if side == 1:
+                    fa *= 0.5
+                same = same + 1 if side == 1 else 0
+                side = 1
+            width = abs(tb - ta) / max(ta, tb)
+            if width <= 4.0 * EPS or (width <= FOLD_CLOSE and rb - ra > FOLD_GAP * FN):
+                break  # Σf jumps along the curve as well: the next stage
+        if passes >= budget:
+            break
+    return False, lo, Flo, 0.0, 0.0, passes, first
+
+
+@njit(cache=True, nogil=True)
 def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rtol, maxit,
                         theta, w, s, f, c, L, P, S):
     """Force control of the self-consistent thermal state (continuum scheme).
@@ -890,17 +1051,27 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
     at which some site has no admissible temperature (strong heating, e.g. after a long
     Newton step) bounds the search from above, and the warm start is restored from the last
     complete pass; only when the bracket closes on such a point is the solve a failure
-    (status ``ST_NO_TEMPERATURE``, the arrays then hold the failed pass). Returns
-    ``(z0, F, Fx, E_free, passes, status, bad_site)``; the arrays hold the returned state.
+    (status ``ST_NO_TEMPERATURE``, the arrays then hold the failed pass). Where the bracket
+    closes on a jump of ``Σ f`` (a site's equation folds at strong heating and the root the
+    search follows ends), :func:`_fold_search` follows the states through the fold to the
+    target (``FOLD_STAGES × maxit`` more passes at most); only if it fails is the state next
+    to the jump returned, with status ``ST_THERMAL_JUMP`` and the folding site. A closed
+    bracket whose upper end is a pass without an admissible temperature is first retried
+    once from the state at ``lo`` (that pass may have failed only from another state's
+    warm start). Returns ``(z0, F, Fx, E_free, passes, status, bad_site)``; the arrays hold
+    the returned state.
     """
     n = z.shape[0]
     lo = -z[m]
     zc = lo
     Flo = 0.0
     z0 = z0_start
-    good = np.empty(n)
+    lo_theta = np.empty(n)  # θ of the passes at lo and hi (the initial warm start until then)
+    hi_theta = np.empty(n)
     for i in range(n):
-        good[i] = theta[i]
+        lo_theta[i] = theta[i]
+    last_lo = True  # which of the two holds the last complete pass
+    retried = np.nan  # the failed upper bound retried from the state at lo
     F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
                                           w, s, f, c, L, P, S)
     passes = 1
@@ -913,35 +1084,64 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
     step2 = np.inf
     while passes < maxit:
         if st == 0:
-            for i in range(n):
-                good[i] = theta[i]
             if abs(F - FN) <= tol:
                 return z0, F, Fx, Et, passes, ST_OK, bad
             if F < FN:
                 lo = z0
                 Flo = F
+                lo_theta[:] = theta
+                last_lo = True
             else:
                 hi = z0
                 Fhi = F
+                hi_theta[:] = theta
+                last_lo = False
         else:
             # no admissible temperature at this indentation: an upper bound of the search
             if z0 <= lo:
                 return z0, F, Fx, Et, passes, st, bad
             hi = z0
             Fhi = np.inf
-            for i in range(n):
-                theta[i] = good[i]
+            theta[:] = lo_theta if last_lo else hi_theta
         if hi < np.inf and hi - lo <= 4.0 * EPS * max(abs(lo), abs(hi)):
+            if Fhi == np.inf and lo > zc and hi != retried:
+                # the upper bound is a pass without an admissible temperature, reached from
+                # another state's warm start (a mixed segment takes the root its Newton
+                # iteration reaches from it): try it once from the state at lo
+                retried = hi
+                z0 = hi
+                theta[:] = lo_theta
+                hi = np.inf
+                F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                      paper, theta, w, s, f, c, L, P, S)
+                passes += 1
+                continue
             z0 = lo if FN - Flo < Fhi - FN else hi
+            start = theta.copy()
             F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
                                                   theta, w, s, f, c, L, P, S)
             passes += 1
             if st != 0:
                 return z0, F, Fx, Et, passes, st, bad
+            if abs(F - FN) <= tol:
+                return z0, F, Fx, Et, passes, ST_OK, bad
             # the bracket closed on a discontinuity of Σf: at strong heating a site's
-            # equation can fold (its cold root ends, only a hot one remains), the thermal
-            # form of a force jump; the returned state is self-consistent, off the target
-            return z0, F, Fx, Et, passes, ST_OK if abs(F - FN) <= tol else ST_THERMAL_JUMP, bad
+            # equation can fold (the root followed ends), the thermal form of a force jump.
+            # Follow the states through the fold (both sides complete passes)
+            if lo > zc and Fhi < np.inf:
+                found, zf, Ff, Fxf, Etf, used, site = _fold_search(
+                    z, slope, m, k, t0, vl, K0, Kc, paper, FN, tol, lo, Flo, lo_theta, hi,
+                    Fhi, hi_theta, maxit, theta, w, s, f, c, L, P, S)
+                passes += used
+                if found:
+                    return zf, Ff, Fxf, Etf, passes, ST_OK, -1
+                # not resolved: the state next to the jump, self-consistent, off the target
+                theta[:] = start
+                F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                      paper, theta, w, s, f, c, L, P, S)
+                passes += 1
+                bad = site
+            return z0, F, Fx, Et, passes, ST_THERMAL_JUMP if st == 0 else st, bad
         if st == 0:
             znew = _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2)
             if hi == np.inf and znew - z0 <= 1e-12 * span:

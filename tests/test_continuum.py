@@ -336,24 +336,136 @@ def test_scheme_as_a_sweep_axis():
                                                realisation=1))
 
 
-def test_a_fold_at_strong_heating_is_a_flagged_thermal_force_jump():
-    """Regression (paper's full set, H = -1, v̄ = 3.98, F̄ = 0.5, realisation 71, ΔT_flash/T0
-    ≈ 2): a site's equation folds — a cold root (free) ends and only a hot one (touching
-    down) remains — so Σf(z0) jumps. The solve returns the self-consistent state next to the
-    jump, flagged thermal_force_jump with its residual; displacement control on either side
-    of it confirms the jump."""
+# --------------------------------------------------------------------------------------
+# folds of a site's equation at strong heating (docs/model/continuum.md, "Folds")
+# --------------------------------------------------------------------------------------
+
+def _paper_case(hurst, realisation):
+    """Realisation ``realisation`` of the paper's full set at ``hurst``, as a sweep draws it
+    (:func:`mdrflash.paper.profiles`, the same rows as ``sweep.task.profile_of``)."""
+    from mdrflash import paper
+    return paper.material(), paper.profiles(hurst, realisation + 1)[realisation]
+
+
+def _roots(z, r, mt, state, i, lo=1.0, hi=2.5, num=3001):
+    """Every root of site ``i``'s equation in [lo, hi] by the twin's segment (entering state
+    from ``state``): the sign changes on a grid, each refined by brentq."""
+    from scipy.optimize import brentq
+
+    def g(th):
+        return _site_equation(z, r, mt, "paper", state, i, th)
+
+    grid = np.linspace(lo, hi, num)
+    vals = [g(t) for t in grid]
+    return [brentq(g, a, b, xtol=1e-15, rtol=1e-15)
+            for a, b, ga, gb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]) if ga * gb < 0]
+
+
+# (H, v̄, realisation, branch the fold site's state is on, among the roots of its equation)
+FOLD_CASES = [(-1.0, 3.98107170553, 71, "hot"),   # the issue's regression case
+              (0.0, 10.0, 72, "middle"),           # F_N met on the middle root
+              (-1.0, 10.0, 29, "hot")]             # two folds in a row (two sites)
+
+
+@pytest.mark.parametrize("hurst,vbar,realisation,branch", FOLD_CASES)
+def test_a_fold_at_strong_heating_is_crossed_to_the_target_force(hurst, vbar, realisation,
+                                                                   branch):
+    """Regression (paper's full set, F̄ = 0.5, ΔT_flash/T0 ≈ 1): a site's equation folds, its
+    cold root ends and Σf(z0) along the followed branch jumps over F_N (these solves ended
+    flagged thermal_force_jump). The fold search follows the self-consistent states through
+    the fold: the result meets F_N, every site equation holds to 1e-12 (recomputed with the
+    twin at the returned temperatures, not the solver's own residual), and the folding site
+    sits on another root of its equation than the pass's rule takes at the same indentation
+    (the displacement-controlled state there is another, also self-consistent, state with a
+    force off the target: the S-curve's two branches over one z0)."""
+    mt, z = _paper_case(hurst, realisation)
+    r = m.slide(z, DX, mt, vbar=vbar, Fbar=0.5, isothermal=False, scheme="continuum")
+    assert r.status == m.Status.CONVERGED
+    assert abs(r.force_residual) <= 1e-10 and r.residual <= 1e-12
+    FN = r.normal_force / (1.0 + r.force_residual)
+    theta = r.T / mt.T0
+    res, tw = rc.site_residuals(list(z), DX, r.indentation, mt.relaxation_time, r.velocity,
+                                mt.stiffness(DX) / DX, rc.activation_phi(mt.activation),
+                                mt.T0, 2 * mt.lambda_star * DX, "paper", list(theta))
+    assert max(abs(v) for v in res) <= 1e-12
+    assert abs(tw["F"] - FN) <= 1e-10 * FN
+    assert np.max(np.abs(np.array(tw["f"]) - r.f)) <= 1e-10 * np.max(r.f)
+    # the pass's rule at the same indentation: another state, off the target
+    rule = m.slide(z, DX, mt, vbar=vbar, indentation=r.indentation, isothermal=False,
+                   scheme="continuum")
+    assert rule.residual <= 1e-12 and abs(rule.normal_force - FN) > 1e-3 * FN
+    moved = np.nonzero(np.abs(rule.T - r.T) > 1e-3 * mt.T0)[0]
+    n = z.size
+    start = int(np.argmax(z))
+    first = min(moved, key=lambda i: (start - 1 - i) % n)  # first in pass order
+    roots = _roots(z, r, mt, tw, first)
+    assert len(roots) == 3  # a fold: cold, middle and hot root
+    k = int(np.argmin(np.abs(np.array(roots) - theta[first])))
+    assert abs(roots[k] - theta[first]) <= 1e-9
+    assert ["cold", "middle", "hot"][k] == branch
+    assert abs(rule.T[first] / mt.T0 - roots[0]) <= 1e-9  # the rule keeps the cold root
+
+
+@pytest.mark.parametrize("hurst,vbar,realisation,branch", FOLD_CASES[:2])
+def test_a_fold_state_is_on_the_curve_of_self_consistent_states(hurst, vbar, realisation,
+                                                                 branch):
+    """The returned state lies on the S-curve: displacement control at its indentation with
+    the same root choice (the folding site takes the root its warm start, the returned θ,
+    is on; every other site the pass's rule) reproduces it; and prescribing the folding
+    site's θ slightly off, the indentation that satisfies its equation moves continuously
+    with it and the force with it (no jump along the curve next to the state)."""
+    mt, z = _paper_case(hurst, realisation)
+    r = m.slide(z, DX, mt, vbar=vbar, Fbar=0.5, isothermal=False, scheme="continuum")
+    rule = m.slide(z, DX, mt, vbar=vbar, indentation=r.indentation, isothermal=False,
+                   scheme="continuum")
+    j = int(np.argmax(np.abs(rule.T - r.T)))
+    n = z.size
+    k = mt.stiffness(DX)
+    t0 = r.vbar
+    vl = mt.viscosity_law_tuple()
+    K0 = k / (DX / r.velocity) / (2 * mt.lambda_star * DX * mt.T0)
+    slope = (z - np.roll(z, -1)) / DX
+    mm = int(np.argmax(z))
+    arrays = [np.empty(n), np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_), np.empty(n),
+              np.empty(n), np.empty((n, 2))]
+    modes = np.zeros(n, dtype=np.int64)
+    modes[j] = KC.PIN_NEAREST
+    theta = r.T / mt.T0
+    F, *_ = KC.thermal_pass_pinned(z, slope, r.indentation, mm, k, t0, vl, K0, np.empty(0), True,
+                                   theta, *arrays, modes)
+    assert np.max(np.abs(theta - r.T / mt.T0)) <= 1e-12
+    assert abs(F - r.normal_force) <= 1e-12 * r.normal_force
+    # along the curve: θ_j prescribed at ±1e-6 of the state's
+    modes[j] = KC.PIN_THETA
+    got = []
+    for d in (-1e-6, 1e-6):
+        th = r.T / mt.T0
+        z0, Fd, _, _, _, ok = KC._pinned_indentation(
+            z, slope, mm, k, t0, vl, K0, np.empty(0), True, modes, j, th[j] + d, r.indentation,
+            -z[mm], r.indentation + 1e-6, 50, th, *arrays)
+        assert ok
+        got.append((z0, Fd))
+    (za, Fa), (zb, Fb) = got
+    assert abs(zb - za) < 1e-12 and abs(Fb - Fa) < 1e-4 * r.normal_force
+    assert min(Fa, Fb) < r.normal_force < max(Fa, Fb)
+
+
+def test_no_thermal_force_jump_where_many_sites_fold():
+    """A batch of short chains at strong heating (n = 128, H = -1, v̄ = 10, F̄ = 0.5: the
+    force per site is large and folds common; before the fold search about one solve in ten
+    ended flagged thermal_force_jump): every solve meets its force with every site equation
+    to 1e-12, and many of them end on another branch than the pass's rule takes at their
+    indentation."""
     from mdrflash import paper
     mt = paper.material()
-    z = paper.profiles(-1.0, 72)[71]
-    vbar = 3.98107170553
-    r = m.slide(z, DX, mt, vbar=vbar, Fbar=0.5, isothermal=False, scheme="continuum",
-                strict=False)
-    assert r.status == m.Status.THERMAL_FORCE_JUMP and r.residual <= 1e-12
-    assert 1e-3 < abs(r.force_residual) < 0.05 and m.usable(r.status, r.force_residual)
-    FN = r.normal_force / (1.0 + r.force_residual)
-    side = 1.0 if r.force_residual < 0 else -1.0
-    q = r.indentation + side * 1e-12 * H_RMS
-    other = m.slide(z, DX, mt, vbar=vbar, indentation=q, isothermal=False, scheme="continuum")
-    assert other.residual <= 1e-12
-    assert (r.normal_force - FN) * (other.normal_force - FN) < 0  # the target is in the jump
-    assert abs(other.normal_force - r.normal_force) > 1e-3 * FN
+    Z = m.self_affine_profiles(128, DX, H_RMS, -1.0, 100, seed=5)
+    res = m.slide(Z, DX, mt, vbar=10.0, Fbar=0.5, isothermal=False, scheme="continuum")
+    assert all(r.status == m.Status.CONVERGED for r in res)
+    assert max(abs(r.force_residual) for r in res) <= 1e-10
+    assert max(r.residual for r in res) <= 1e-12
+    other = 0
+    for z, r in zip(Z, res):
+        rule = m.slide(z, DX, mt, vbar=10.0, indentation=r.indentation, isothermal=False,
+                       scheme="continuum")
+        other += abs(rule.normal_force - r.normal_force) > 1e-6 * r.normal_force
+    assert other >= 5
