@@ -9,7 +9,9 @@ the codes), and the fits and the validation report read it back as integers.
 Which solves count: :func:`usable` is the one rule the fits (:mod:`mdrflash.fit`), the
 report and its figures (``validation/``) apply. A target force inside a force jump or a
 thermal force jump (:doc:`/model/chain`, :doc:`/model/temperature`) has no state that meets it exactly; the solver returns
-the nearest self-consistent state, flagged, with its force residual. Such a state is a real
+the nearest self-consistent state, flagged, with its force residual. (The continuum scheme
+follows its folds to the target, :doc:`/model/continuum`; it flags a thermal force jump
+only where that search fails.) Such a state is a real
 steady state at a slightly different force and stands in for the target when it is within
 :data:`USABLE_FORCE_RTOL` of it.
 """
@@ -70,8 +72,8 @@ _MESSAGES = {
                                "temperature changes discontinuously (paper scheme: a grazing "
                                "site has no self-consistent contact state, its status flips "
                                "with its own temperature; continuum scheme: a fold of a site's "
-                               "equation at strong heating, where its cold root ends and only "
-                               "a hot one remains); the nearest self-consistent state is "
+                               "equation at strong heating that the fold search could not "
+                               "follow to the target); the nearest self-consistent state is "
                                "returned with its residual",
 }
 _WITH_SITE = (Status.INCONSISTENT_CONTACT, Status.NO_TEMPERATURE, Status.THERMAL_FORCE_JUMP)
