@@ -938,6 +938,12 @@ def _pinned_indentation(z, slope, m, k, t0, vl, K0, Kc, paper, modes, site, th, 
 #: site's θ narrower than FOLD_CLOSE (relative) across which ``Σ f`` still differs by more
 #: than FOLD_GAP ``F_N`` holds a jump (a continuous ``Σ f`` would differ by ~1e-8 ``F_N``)
 FOLD_STAGES = 6
+#: before the force search has an upper bound, a step may at most multiply the contact depth
+#: ``z0 + max z`` by this (docs: model/continuum, "Force control of thermal states"): the
+#: first thermal pass, on the isothermal state's indentation, can carry far less force than
+#: the target (strong softening) with a slope from one or two contacts, and the unbounded
+#: step then went to full contact, a pass 50-100x dearer than one near the root
+DEPTH_GROWTH = 2.0
 FOLD_CLOSE = 1e-9
 FOLD_GAP = 1e-5
 
@@ -1144,18 +1150,54 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
             return z0, F, Fx, Et, passes, ST_THERMAL_JUMP if st == 0 else st, bad
         if st == 0:
             znew = _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2)
-            if hi == np.inf and znew - z0 <= 1e-12 * span:
-                znew = z0 + grow
-                grow *= 2.0
+            capped = False
+            if hi == np.inf:
+                if znew - z0 <= 1e-12 * span:
+                    znew = z0 + grow
+                    grow *= 2.0
+                elif z0 > zc and znew > zc + DEPTH_GROWTH * (z0 - zc):
+                    znew = zc + DEPTH_GROWTH * (z0 - zc)
+                    capped = True
         else:
             znew = 0.5 * (lo + hi)
+            capped = False
         step2 = step1
-        step1 = abs(znew - z0)
+        # a capped step is not a Newton step: the next ones are not held to halving it
+        step1 = np.inf if capped else abs(znew - z0)
         z0 = znew
         F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
                                               theta, w, s, f, c, L, P, S)
         passes += 1
     return z0, F, Fx, Et, passes, ST_MAXIT if st == 0 else st, bad
+
+
+@njit(cache=True, nogil=True)
+def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol, maxit, th_min,
+                              th_max, Theta, W, Fo, C, Lo, Po, So, out, bad):
+    """:func:`solve_force_thermal` for every row of ``Z`` (uniform conductance), in one
+    compiled call: each row starts from its isothermal state in ``out[r]`` and the arrays
+    (``Po`` its scaled powers), with the warm start ``θ = clip(1 + K0 P, th_min, th_max)``.
+    On exit the arrays hold the thermal states, ``Theta`` their θ, ``out[r] = (z0, F, Fx,
+    E_free, passes, status)`` (the isothermal passes included) and ``bad[r]`` the site a
+    status refers to."""
+    n = Z.shape[1]
+    s = np.empty(n)  # dw/dz0 of a pass (scratch)
+    Kc = np.empty(0)
+    for r in range(Z.shape[0]):
+        th = Theta[r]
+        P = Po[r]
+        for i in range(n):
+            th[i] = min(max(1.0 + K0 * P[i], th_min), th_max)
+        z0, F, Fx, Et, passes, st, b = solve_force_thermal(
+            Z[r], slopes[r], ms[r], k, t0, vl, K0, Kc, paper, FN[r], out[r, 0], rtol, maxit,
+            th, W[r], s, Fo[r], C[r], Lo[r], P, So[r])
+        out[r, 0] = z0
+        out[r, 1] = F
+        out[r, 2] = Fx
+        out[r, 3] = Et
+        out[r, 4] += passes
+        out[r, 5] = st
+        bad[r] = b
 
 
 @njit(cache=True, nogil=True)

@@ -34,6 +34,9 @@ POWER_MODELS = ("paper", "dissipated")
 ELASTIC_TERMS = ("trapezoid", "paper")
 SCHEMES = ("paper", "continuum")
 CONDUCTANCES = ("winkler", "peclet")
+#: force tolerance of the isothermal start of a coupled continuum row (docs: model/continuum,
+#: "Thermal states")
+WARM_START_RTOL = 1e-3
 #: fixed point of the Péclet-aware conductance: iterations and the change of the site
 #: factors g (relative to their largest) below which the state is consistent with them
 PECLET_MAXIT = 40
@@ -741,14 +744,23 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                                      vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
     else:
         if FN is not None:
-            KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES,
+            # a coupled row's isothermal state is only its thermal search's start: solved to
+            # WARM_START_RTOL, the thermal search (to rtol) takes over from there
+            rt = max(ctx.rtol, WARM_START_RTOL) if ctx.thermal else ctx.rtol
+            KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, rt, MAX_PASSES,
                                  W, Fo, C, Lo, Po, So, out)
         else:
             for r in range(nr):
                 F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
                                                 W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
                 out[r] = (z0_given, F, Fx, Et, 1, st)
-        if ctx.thermal:
+        if ctx.thermal and FN is not None and not ctx.peclet:
+            # the common coupled case: every row's thermal solve in one compiled call
+            KC.solve_force_thermal_batch(rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling,
+                                         paper, FN, ctx.rtol, MAX_PASSES, 2.0 * vl[3],
+                                         _warm_start_max(mat), Theta, W, Fo, C, Lo, Po, So,
+                                         out, bad)
+        elif ctx.thermal:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
                 if not ctx.peclet:

@@ -469,3 +469,76 @@ def test_no_thermal_force_jump_where_many_sites_fold():
                        scheme="continuum")
         other += abs(rule.normal_force - r.normal_force) > 1e-6 * r.normal_force
     assert other >= 5
+
+
+# --------------------------------------------------------------------------------------
+# force control of thermal states: the search path (docs/model/continuum.md, "Thermal
+# states") and the batch of rows
+# --------------------------------------------------------------------------------------
+
+def _rowwise_thermal(trace=None):
+    """A Python stand-in for ``solve_force_thermal_batch``: each row through
+    ``solve_force_thermal`` (compiled, or its Python body when ``trace`` is a list: then every
+    pass of the search appends ``(z0 + max z, F, contacts)``)."""
+    def batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol, maxit, th_min, th_max, Theta, W,
+              Fo, C, Lo, Po, So, out, bad):
+        n = Z.shape[1]
+        for r in range(Z.shape[0]):
+            Theta[r] = np.clip(1.0 + K0 * Po[r], th_min, th_max)
+            solve = KC.solve_force_thermal if trace is None else KC.solve_force_thermal.py_func
+            if trace is not None:
+                trace.append([])
+            z0, F, Fx, Et, passes, st, b = solve(
+                Z[r], slopes[r], ms[r], k, t0, vl, K0, np.empty(0), paper, FN[r], out[r, 0],
+                rtol, maxit, Theta[r], W[r], np.empty(n), Fo[r], C[r], Lo[r], Po[r], So[r])
+            out[r] = (z0, F, Fx, Et, out[r, 4] + passes, st)
+            bad[r] = b
+    return batch
+
+
+def test_thermal_batch_is_the_row_by_row_solve(monkeypatch):
+    """The one-call batch of coupled rows gives every row's state bit for bit as the row
+    solve does (warm start, passes, status)."""
+    from mdrflash import paper
+    Z = paper.profiles(-1.0, 3)
+    kw = dict(vbar=3.98107170553, Fbar=0.5, isothermal=False, scheme="continuum")
+    batch = m.slide(Z, paper.DX, paper.material(), **kw)
+    monkeypatch.setattr(KC, "solve_force_thermal_batch", _rowwise_thermal())
+    rows = m.slide(Z, paper.DX, paper.material(), **kw)
+    for a, b in zip(batch, rows):
+        assert a.converged and a.iterations == b.iterations
+        for name in ("w", "f", "p", "T", "tau", "contact", "contact_part"):
+            assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+        assert (a.mu, a.indentation, a.dT_flash) == (b.mu, b.indentation, b.dT_flash)
+
+
+def test_thermal_search_grows_the_contact_depth_at_most_twofold(monkeypatch):
+    """Strong softening (H = -1, v̄ = 4, the paper's set): the first thermal pass, on the
+    isothermal indentation, carries ~8 % of F_N from one contact, and an unbounded step went
+    to near full contact (2000+ of 5000 vertices). Until the search has an upper bound a step
+    at most doubles the contact depth z0 + max z; the search never visits more than a few
+    times the final contacts, and ends on the same state as the compiled kernel."""
+    from mdrflash import paper
+    Z = paper.profiles(-1.0, 3)
+    kw = dict(vbar=3.98107170553, Fbar=0.5, isothermal=False, scheme="continuum")
+    compiled = m.slide(Z, paper.DX, paper.material(), **kw)
+    trace = []
+    compiled_pass = KC.thermal_pass
+
+    def traced_pass(z, slope, z0, mm, *args):
+        out = compiled_pass(z, slope, z0, mm, *args)
+        trace[-1].append((z0 + z[mm], out[0], int(np.sum(args[-4]))))  # args[-4]: contacts
+        return out
+
+    monkeypatch.setattr(KC, "thermal_pass", traced_pass)
+    monkeypatch.setattr(KC, "solve_force_thermal_batch", _rowwise_thermal(trace))
+    python = m.slide(Z, paper.DX, paper.material(), **kw)
+    for r, (a, b, passes) in enumerate(zip(compiled, python, trace)):
+        assert b.converged and a.iterations == b.iterations
+        assert abs(a.mu - b.mu) <= 1e-12 * a.mu
+        FN = b.normal_force
+        first_above = next(j for j, (_, F, _) in enumerate(passes) if F >= FN)
+        depths = [d for d, _, _ in passes[:first_above + 1]]
+        assert passes[0][1] < 0.2 * FN  # the strong-softening start the cap is for
+        assert all(d1 <= 2.0 * d0 * (1 + 1e-12) for d0, d1 in zip(depths, depths[1:])), depths
+        assert max(c for _, _, c in passes) <= 4 * b.n_contact + 10

@@ -592,3 +592,32 @@ def test_killed_process_pool_sweep_resumes(tmp_path):
     assert resumed.attrs["chunks_reused"] == len(chunks)
     assert resumed.attrs["chunks_computed"] == 96 - len(chunks)
     assert_same_results(sw.run_sweep(config, progress=False), resumed)
+
+
+def test_profile_stacks_are_reused_bit_for_bit_and_bounded(monkeypatch):
+    """A task's realisations come from a per-process cache keyed by the surface parameters
+    and the range: equal to :func:`profile_of` row by row bit for bit, read-only, shared by
+    points that differ only in v̄/F̄ (the paper set's 256 map points solve one stack), not by
+    points with another H or range, and at most PROFILE_CACHE_SIZE stacks are kept."""
+    from mdrflash.sweep import task
+    monkeypatch.setattr(task, "_cache", type(task._cache)())
+    cfg = sw.SweepConfig.from_dict(SMALL)
+    pts = [p for _, p in cfg.points()]
+    a = task.profiles_of(pts[0], 1, 4)
+    assert a.shape == (3, 256) and not a.flags.writeable
+    for j, r in enumerate(range(1, 4)):
+        assert np.array_equal(a[j], task.profile_of(pts[0], r))
+    same_surface = [p for p in pts if p["hurst"] == pts[0]["hurst"] and p is not pts[0]]
+    assert all(task.profiles_of(p, 1, 4) is a for p in same_surface)
+    other_h = next(p for p in pts if p["hurst"] != pts[0]["hurst"])
+    assert task.profiles_of(other_h, 1, 4) is not a
+    assert task.profiles_of(pts[0], 1, 3) is not a
+    for r0 in range(task.PROFILE_CACHE_SIZE + 2):
+        task.profiles_of(pts[0], r0, r0 + 1)
+    assert len(task._cache) == task.PROFILE_CACHE_SIZE
+    # a chunk solved from a fresh cache and from a warm one: the same numbers
+    monkeypatch.setattr(task, "_cache", type(task._cache)())
+    cold = task.solve_chunk(pts[1], 0, 3)
+    warm = task.solve_chunk(pts[1], 0, 3)
+    for name in task.VARIABLES:
+        assert np.array_equal(cold[name], warm[name], equal_nan=True), name

@@ -11,6 +11,8 @@ This whole file is part of :func:`mdrflash.provenance.solver_fingerprint`: what 
 decides the stored numbers (variables, dtypes, fill values, materials, solver calls).
 """
 
+import collections
+import threading
 import time
 
 import numpy as np
@@ -81,6 +83,42 @@ def profile_of(params, r):
                                        rng=surface.realisation_rng(params["seed"], r))
 
 
+#: how many realisation stacks :func:`profiles_of` keeps per process (8 MB each at the paper
+#: set's 200 × 5000): every point of a sweep with the same surface solves the same
+#: realisations, so a worker makes each stack once for all the points it gets
+PROFILE_CACHE_SIZE = 4
+# the surface parameters that decide a self-affine stack (profile_of)
+_SURFACE_KEYS = ("n", "dx", "rms_height", "hurst", "seed")
+_cache = collections.OrderedDict()
+_cache_lock = threading.Lock()
+
+
+def profiles_of(params, r0, r1):
+    """Realisations ``r0 .. r1-1`` of a point's surface stacked, shape ``(r1 - r0, n)``
+    [m], read-only: :func:`profile_of` row by row, bit for bit.
+
+    A self-affine stack depends only on ``n, dx, rms_height, hurst, seed`` and the range,
+    not on the point's other parameters (v̄, F̄, materials, ...), so the last
+    :data:`PROFILE_CACHE_SIZE` stacks are kept in this process and reused; measured
+    surfaces (``topography``) are made anew each time (the file may change).
+    """
+    if params.get("topography") is not None:
+        return np.stack([profile_of(params, r) for r in range(r0, r1)])
+    key = tuple(params[k] for k in _SURFACE_KEYS) + (r0, r1)
+    with _cache_lock:
+        Z = _cache.get(key)
+        if Z is not None:
+            _cache.move_to_end(key)
+            return Z
+    Z = np.stack([profile_of(params, r) for r in range(r0, r1)])
+    Z.setflags(write=False)
+    with _cache_lock:
+        _cache[key] = Z
+        while len(_cache) > PROFILE_CACHE_SIZE:
+            _cache.popitem(last=False)
+    return Z
+
+
 def solve_chunk(params, r0, r1):
     """Solve realisations ``r0 .. r1-1`` of one point (the unit of work of a sweep).
 
@@ -101,7 +139,7 @@ def solve_chunk(params, r0, r1):
     """
     t, c = time.perf_counter(), time.process_time()
     mat = material_for(params)
-    Z = np.stack([profile_of(params, r) for r in range(r0, r1)])
+    Z = profiles_of(params, r0, r1)
     kw = dict(vbar=params["vbar"], Fbar=params["Fbar"], isothermal=params["isothermal"],
               power=params["power"], elastic_term=params["elastic_term"], rtol=params["rtol"],
               scheme=params.get("scheme", "paper"),
