@@ -1290,7 +1290,8 @@ def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau
     res = 0.0
     for i in range(n):
         ip = i + 1 if i + 1 < n else 0
-        tau[i] = tau0 * _phi(theta[i], vl) if thermal else tau0
+        # φ(1) = 1 exactly for either law: no libm call for the unheated sites (most of them)
+        tau[i] = tau0 * _phi(theta[i], vl) if thermal and theta[i] != 1.0 else tau0
         dz = z[ip] - z[i]
         if c[i]:
             nc += 1
