@@ -13,7 +13,9 @@ Run: ``python benchmarks/bench_continuum.py [--quick] [--no-full-set] [--json]``
 3. *Paper's full set with the continuum scheme* (:func:`mdrflash.paper.paper_sweeps`,
    108 800 coupled solves) through the sweep engine on 2 workers: wall time (target <= 60 s)
    and the number of solves that are not self-consistent at their target force (target 0;
-   the paper scheme has about 5 000). ``--no-full-set`` skips it.
+   the paper scheme has about 5 000). ``--no-full-set`` skips it; ``--full-set-baseline``
+   runs the same set with the paper scheme too and prints the ratio (the same run's
+   baseline: machine load moves the wall time by ±25 %).
 
 Timings move by about ±25 % with the machine's load; the ratios are measured inside one run.
 """
@@ -94,10 +96,10 @@ def batch_overhead(dx, mat, repeat, vbar=1.0, Fbar=5.0, rows=200):
     return res
 
 
-def full_set(workers):
-    """The paper's full set with ``scheme="continuum"`` through the sweep engine."""
+def full_set(workers, scheme="continuum"):
+    """The paper's full set with ``scheme`` through the sweep engine."""
     from mdrflash.sweep import run_sweeps
-    configs = [dataclasses.replace(c, scheme="continuum") for c in paper.paper_sweeps()]
+    configs = [dataclasses.replace(c, scheme=scheme) for c in paper.paper_sweeps()]
     n_solves = sum(c.n_solves for c in configs)
     t = time.perf_counter()
     out = run_sweeps(configs, workers=workers, progress=False)
@@ -115,6 +117,8 @@ def main(argv=None):
     ap.add_argument("--no-full-set", action="store_true", help="skip the 108 800-solve sweep")
     ap.add_argument("--repeat", type=int, default=None)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--full-set-baseline", action="store_true",
+                    help="also run the full set with the paper scheme and print the ratio")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
@@ -155,6 +159,12 @@ def main(argv=None):
             f"{'PASS' if fs['wall_s'] <= TARGET_FULL_SET_S else 'MISS'}; not self-consistent "
             f"at their target force: {fs['not_self_consistent']} (target 0) "
             f"{'PASS' if fs['not_self_consistent'] == 0 else 'MISS'}; status {fs['status_counts']}")
+        if args.full_set_baseline:
+            base = full_set(args.workers, scheme="paper")
+            fs["paper_scheme"] = base
+            say(f"  the same set with the paper scheme: {base['wall_s']:.1f} s; continuum/paper "
+                f"{fs['wall_s'] / base['wall_s']:.2f}; not self-consistent "
+                f"{base['not_self_consistent']}")
     prov = provenance(parameters=dict(realisations=R, cases=cases, repeat=repeat,
                                       workers=args.workers, quick=args.quick),
                       timings={"wall_s": time.perf_counter() - t0})
