@@ -24,6 +24,13 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _ring(i, n):
+    """``i % n`` for ``0 <= i < 2 n`` (the integer modulo cost ~10 ns a site, most of a
+    state's factor computation: docs/model/heat-3d.md)."""
+    return i - n if i >= n else i
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _response(b, pe, nb, lnpe0, dlnpe, npe, dyn):
     """``M(b, Pe)``, ``b`` in [0, 1] (see the module docstring)."""
     if b < 0.0:
@@ -72,7 +79,7 @@ def _mean_preserving(resp, wts, start, k0, k1, n, target, g0):
         f = -target
         df = 0.0
         for kk in range(k0, k1 + 1):
-            ii = (start + kk) % n
+            ii = _ring(start + kk, n)
             d = 1.0 + (g - 1.0) * wts[ii]
             f += resp[ii] / d
             df -= resp[ii] * wts[ii] / (d * d)
@@ -129,7 +136,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
     L = n * dx
     k = 0
     while k < n:
-        i = (start + k) % n
+        i = _ring(start + k, n)
         if not has[i]:
             k += 1
             continue
@@ -138,8 +145,8 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         xmin = lo[i] + (L if i < start else 0.0)
         xmax = hi[i] + (L if i < start else 0.0)
         while True:
-            j = (start + k + 1) % n
-            ii = (start + k) % n
+            j = _ring(start + k + 1, n)
+            ii = _ring(start + k, n)
             link = k + 1 < n and has[ii] and has[j] and (contact[j] if continuum else True)
             if not link:
                 break
@@ -158,7 +165,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         a0 = 0.0
         a1 = 0.0
         for kk in range(k0, k1 + 1):
-            ii = (start + kk) % n
+            ii = _ring(start + kk, n)
             sh = L if ii < start else 0.0
             q1 = p[ii] / dx
             d0 = (_F(hi[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn)
@@ -179,7 +186,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         if continuum and num * den > 0.0:
             # ramp weights of the cells and their static responses A_i (q1 or |q1| as above)
             for kk in range(k0, k1 + 1):
-                ii = (start + kk) % n
+                ii = _ring(start + kk, n)
                 sh = L if ii < start else 0.0
                 w = (part[ii, 1] - part[ii, 0]) / (ramp * dx)
                 wts[ii] = w if w < 1.0 else 1.0
@@ -189,10 +196,73 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
                 resp[ii] = (q1 if num == t0 else abs(q1)) * d0
             gr = _mean_preserving(resp, wts, start, k0, k1, n, den, gr)
             for kk in range(k0, k1 + 1):
-                ii = (start + kk) % n
+                ii = _ring(start + kk, n)
                 g[ii] = 1.0 + (gr - 1.0) * wts[ii]
         else:
             for kk in range(k0, k1 + 1):
-                g[(start + kk) % n] = gr
+                g[_ring(start + kk, n)] = gr
         k = k1 + 1
     return pe_top
+
+
+@njit(cache=True, nogil=True)
+def anderson_push_step(Hg, HG, count, g, G, out):
+    """Anderson step of the Péclet fixed point ``g = G(g)`` (:func:`mdrflash.solver._anderson_step`
+    documents the method; this is its compiled form). ``Hg``, ``HG`` (``depth + 1`` rows) hold
+    the last ``count`` iterates (the factors solved with and those their states produced,
+    oldest first); ``(g, G)`` is appended (the oldest dropped when full), the next factors are
+    written to ``out``. Returns the new ``count``.
+
+    Only sites whose factor moved in some iterate take part (sites outside every contact keep
+    their factor bit for bit); ``γ`` minimises ``|f_k - Δf γ|`` (least squares, ``f = G - g``),
+    the step is ``G_k - ΔG γ`` with the correction limited to ``max |f_k|`` (trust region); a
+    step that is not finite or not positive falls back to the plain one, ``G``."""
+    rows, n = Hg.shape
+    if count == rows:
+        for k in range(rows - 1):
+            Hg[k, :] = Hg[k + 1, :]
+            HG[k, :] = HG[k + 1, :]
+        count -= 1
+    Hg[count, :] = g
+    HG[count, :] = G
+    count += 1
+    out[:] = G
+    if count < 2:
+        return count
+    idx = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        v = Hg[0, i]
+        for k in range(count):
+            if Hg[k, i] != v or HG[k, i] != v:
+                idx[m] = i
+                m += 1
+                break
+    if m == 0:
+        return count
+    ncol = count - 1
+    dF = np.empty((m, ncol))
+    dG = np.empty((m, ncol))
+    fk = np.empty(m)
+    limit = 0.0
+    last = count - 1
+    for j in range(m):
+        i = idx[j]
+        for k in range(ncol):
+            dF[j, k] = (HG[k + 1, i] - Hg[k + 1, i]) - (HG[k, i] - Hg[k, i])
+            dG[j, k] = HG[k + 1, i] - HG[k, i]
+        fk[j] = HG[last, i] - Hg[last, i]
+        limit = max(limit, abs(fk[j]))
+    gamma = np.linalg.lstsq(dF, fk, 2.220446049250313e-16 * max(m, ncol))[0]
+    corr = dG @ gamma
+    size = 0.0
+    for j in range(m):
+        size = max(size, abs(corr[j]))
+    scale = limit / size if size > limit > 0.0 else 1.0
+    for j in range(m):
+        s = HG[last, idx[j]] - corr[j] * scale
+        if not (math.isfinite(s) and s > 0.0):
+            out[:] = G
+            return count
+        out[idx[j]] = s
+    return count

@@ -380,10 +380,14 @@ class _Context:
         return 1.0 / (2.0 * mat.lambda_star * self.dx * mat.T0) * self.k / self.dt
 
     def site_coupling(self, g):
-        """Per-site ``K_i = K λ*/λ_eff(g_i)`` (exactly ``K`` where ``g_i = 1``)."""
+        """Per-site ``K_i = K λ*/λ_eff(g_i)`` (exactly ``K`` where ``g_i = 1``; evaluated on
+        the other sites only, the contacts: a few % of the ring)."""
         K = self.coupling
-        return np.where(g == 1.0, K, K * self.material.lambda_star
-                        / self.material.contact_conductivity(g))
+        out = np.full(g.shape, K)
+        idx = np.flatnonzero(g != 1.0)
+        if idx.size:
+            out[idx] = K * self.material.lambda_star / self.material.contact_conductivity(g[idx])
+        return out
 
 
 def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
@@ -495,9 +499,11 @@ def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
     return (z0, F, Fx, ncl, passes_prev + passes, st), bad
 
 
-def _anderson_step(gs, Gs):
+def _anderson_step(Hg, HG, count, g, G):
     """Next factors of the Péclet fixed point ``g = G(g)`` by Anderson mixing over the last
-    iterates (``gs``, ``Gs``: the factors solved with and those their states produce).
+    iterates (``Hg``, ``HG``: :data:`PECLET_DEPTH` + 1 rows, the last ``count`` of them the
+    factors solved with and those their states produced; ``(g, G)`` is appended). Returns
+    ``(next factors, new count)``; compiled: :func:`mdrflash.kernels_peclet.anderson_push_step`.
 
     With one iterate it is the plain step ``G``. Otherwise it takes ``G_k - ΔG γ`` with ``γ``
     minimising ``|f_k - Δf γ|`` (``f = G - g``, ``Δ`` the differences of successive iterates):
@@ -505,36 +511,15 @@ def _anderson_step(gs, Gs):
     grows with its own factor: measured factors -0.5 to -0.6 per step) plain iteration needs
     ~20 steps, this 6-10 (depth 3; depths 4-5 measured the same, 1 worse; restarting the
     history where the residual grows was worse too). Sites whose factor is the same in every
-    iterate keep it exactly (so sites outside contacts keep g = 1 bit for bit). The mixing's correction is limited to the
-    size of the current residual (a trust region: measured 4 instead of 5 non-converged rows
-    of 20 at v̄ = 10, F̄ = 50, κ = 1e-9, continuum), and a step that is not finite or not
-    positive falls back to the plain one."""
-    G = Gs[-1]
-    if len(gs) < 2:
-        return G
-    # only sites whose factor moved in some iterate take part (contacts: a few % of the ring)
-    first = gs[0]
-    moved = np.zeros(G.shape, dtype=bool)
-    for a in gs[1:] + Gs:
-        moved |= a != first
-    idx = np.flatnonzero(moved)
-    f = [Gi[idx] - gi[idx] for gi, Gi in zip(gs, Gs)]
-    dF = np.stack([f[k + 1] - f[k] for k in range(len(f) - 1)], axis=1)
-    dG = np.stack([Gs[k + 1][idx] - Gs[k][idx] for k in range(len(Gs) - 1)], axis=1)
-    gamma, *_ = np.linalg.lstsq(dF, f[-1], rcond=None)
-    corr = dG @ gamma
-    # trust region: the mixing moves no site further from G than the current residual (keeps
-    # an ill-conditioned or noisy history from throwing the factors far off)
-    limit = float(np.max(np.abs(f[-1])))
-    size = float(np.max(np.abs(corr))) if corr.size else 0.0
-    if size > limit > 0.0:
-        corr *= limit / size
-    step = G[idx] - corr
-    if not (np.all(np.isfinite(step)) and np.all(step > 0.0)):
-        return G
-    g = G.copy()
-    g[idx] = step
-    return g
+    iterate keep it exactly (so sites outside contacts keep g = 1 bit for bit). The mixing's
+    correction is limited to the size of the current residual (a trust region: measured 4
+    instead of 5 non-converged rows of 20 at v̄ = 10, F̄ = 50, κ = 1e-9, continuum), and a step
+    that is not finite or not positive falls back to the plain one. (In NumPy this step cost
+    about 0.4 ms a round at n = 5000, as much as two ring passes: docs/model/heat-3d.md.)"""
+    from .kernels_peclet import anderson_push_step
+    out = np.empty_like(G)
+    count = anderson_push_step(Hg, HG, count, g, G, out)
+    return out, count
 
 
 def _site_factors(ctx, contact, p, part):
@@ -569,7 +554,9 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     residual.
     """
     g = np.asarray(g_start, dtype=float)
-    gs, Gs = [], []
+    Hg = np.empty((PECLET_DEPTH + 1, g.size))  # the last iterates: factors solved with,
+    HG = np.empty_like(Hg)  # and those their states produced (oldest first)
+    count = 0
     best, since = np.inf, 0
     residual = np.nan
     for _ in range(PECLET_MAXIT):
@@ -580,7 +567,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
         residual = float(np.max(np.abs(g_new - g)) / scale)
         if residual <= PECLET_TOL:
             return out_row, bad, g, residual
-        if len(Gs) >= 2 and np.max(np.abs(g_new - Gs[-2])) <= PECLET_TOL * scale:
+        if count >= 2 and np.max(np.abs(g_new - HG[count - 2])) <= PECLET_TOL * scale:
             break  # G alternates between two contact configurations: no fixed point between them
         if residual < best:
             best, since = residual, 0
@@ -588,10 +575,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
             since += 1
             if since >= PECLET_STALL:
                 break  # no progress: the mixing hops between discrete contact configurations
-        gs.append(g)
-        Gs.append(g_new)
-        del gs[:-PECLET_DEPTH - 1], Gs[:-PECLET_DEPTH - 1]
-        g = _anderson_step(gs, Gs)
+        g, count = _anderson_step(Hg, HG, count, g, g_new)
         out_row, bad = resolve(ctx.site_coupling(g), out_row)
     out_row = np.array(out_row, dtype=float)
     out_row[5] = kernels.ST_MAXIT
