@@ -206,39 +206,103 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
 
 
 @njit(cache=True, nogil=True)
-def anderson_push_step(Hg, HG, count, g, G, out):
-    """Anderson step of the Péclet fixed point ``g = G(g)`` (:func:`mdrflash.solver._anderson_step`
-    documents the method; this is its compiled form). ``Hg``, ``HG`` (``depth + 1`` rows) hold
-    the last ``count`` iterates (the factors solved with and those their states produced,
-    oldest first); ``(g, G)`` is appended (the oldest dropped when full), the next factors are
-    written to ``out``. Returns the new ``count``.
+def _least_squares(A, b):
+    """``x`` minimising ``|b - A x|`` for a tall ``A`` of a few columns (modified Gram-Schmidt
+    QR; a column whose remainder is below ``1e-12`` of its norm, dependent on the others,
+    gets ``x_j = 0``). The history of the Anderson step has at most
+    :data:`mdrflash.solver.PECLET_DEPTH` columns: this is ~10x cheaper than LAPACK's lstsq
+    called from here."""
+    m, nc = A.shape
+    Q = A.copy()
+    R = np.zeros((nc, nc))
+    keep = np.zeros(nc, dtype=np.bool_)
+    for j in range(nc):
+        norm0 = 0.0
+        for i in range(m):
+            norm0 += Q[i, j] * Q[i, j]
+        norm0 = math.sqrt(norm0)
+        for k in range(j):
+            if not keep[k]:
+                continue
+            d = 0.0
+            for i in range(m):
+                d += Q[i, k] * Q[i, j]
+            R[k, j] = d
+            for i in range(m):
+                Q[i, j] -= d * Q[i, k]
+        nrm = 0.0
+        for i in range(m):
+            nrm += Q[i, j] * Q[i, j]
+        nrm = math.sqrt(nrm)
+        if nrm > 1e-12 * norm0 and nrm > 0.0:
+            keep[j] = True
+            R[j, j] = nrm
+            for i in range(m):
+                Q[i, j] /= nrm
+    c = np.zeros(nc)
+    for j in range(nc):
+        if keep[j]:
+            d = 0.0
+            for i in range(m):
+                d += Q[i, j] * b[i]
+            c[j] = d
+    x = np.zeros(nc)
+    for j in range(nc - 1, -1, -1):
+        if not keep[j]:
+            continue
+        v = c[j]
+        for k in range(j + 1, nc):
+            if keep[k]:
+                v -= R[j, k] * x[k]
+        x[j] = v / R[j, j]
+    return x
 
-    Only sites whose factor moved in some iterate take part (sites outside every contact keep
-    their factor bit for bit); ``γ`` minimises ``|f_k - Δf γ|`` (least squares, ``f = G - g``),
-    the step is ``G_k - ΔG γ`` with the correction limited to ``max |f_k|`` (trust region); a
-    step that is not finite or not positive falls back to the plain one, ``G``."""
-    rows, n = Hg.shape
-    if count == rows:
-        for k in range(rows - 1):
-            Hg[k, :] = Hg[k + 1, :]
-            HG[k, :] = HG[k + 1, :]
+
+@njit(cache=True, nogil=True)
+def anderson_push_step(Hg, HG, count, g, G, cand, out):
+    """Anderson step of the Péclet fixed point ``g = G(g)`` (:func:`mdrflash.solver._anderson_step`
+    documents the method; this is its compiled form). ``Hg``, ``HG`` (``(n, depth + 1)``: one
+    row per site) hold the last ``count`` iterates (the factors solved with and those their
+    states produced, oldest first) of the sites marked in ``cand``; ``(g, G)`` is appended
+    (the oldest dropped when full), the next factors are written to ``out``. Returns the new
+    ``count``.
+
+    ``cand`` marks the sites where some ``g`` or ``G`` so far was not 1 (their rows of the
+    history are kept; a site joining has had ``g = G = 1`` in every iterate, so its row is
+    filled with 1): the others have ``g = G = 1`` throughout. Only sites whose factor moved in
+    some iterate take part (sites outside every contact keep their factor bit for bit); ``γ``
+    minimises ``|f_k - Δf γ|`` (least squares, ``f = G - g``), the step is ``G_k - ΔG γ`` with
+    the correction limited to ``max |f_k|`` (trust region); a step that is not finite or not
+    positive falls back to the plain one, ``G``."""
+    n, rows = Hg.shape
+    full = count == rows
+    if full:
         count -= 1
-    Hg[count, :] = g
-    HG[count, :] = G
-    count += 1
-    out[:] = G
-    if count < 2:
-        return count
     idx = np.empty(n, dtype=np.int64)
     m = 0
     for i in range(n):
-        v = Hg[0, i]
-        for k in range(count):
-            if Hg[k, i] != v or HG[k, i] != v:
+        out[i] = G[i]
+        if not cand[i]:
+            if g[i] == 1.0 and G[i] == 1.0:
+                continue
+            cand[i] = True
+            for k in range(rows):
+                Hg[i, k] = 1.0
+                HG[i, k] = 1.0
+        elif full:
+            for k in range(count):
+                Hg[i, k] = Hg[i, k + 1]
+                HG[i, k] = HG[i, k + 1]
+        Hg[i, count] = g[i]
+        HG[i, count] = G[i]
+        v = Hg[i, 0]
+        for k in range(count + 1):
+            if Hg[i, k] != v or HG[i, k] != v:
                 idx[m] = i
                 m += 1
                 break
-    if m == 0:
+    count += 1
+    if count < 2 or m == 0:
         return count
     ncol = count - 1
     dF = np.empty((m, ncol))
@@ -249,20 +313,23 @@ def anderson_push_step(Hg, HG, count, g, G, out):
     for j in range(m):
         i = idx[j]
         for k in range(ncol):
-            dF[j, k] = (HG[k + 1, i] - Hg[k + 1, i]) - (HG[k, i] - Hg[k, i])
-            dG[j, k] = HG[k + 1, i] - HG[k, i]
-        fk[j] = HG[last, i] - Hg[last, i]
+            dF[j, k] = (HG[i, k + 1] - Hg[i, k + 1]) - (HG[i, k] - Hg[i, k])
+            dG[j, k] = HG[i, k + 1] - HG[i, k]
+        fk[j] = HG[i, last] - Hg[i, last]
         limit = max(limit, abs(fk[j]))
-    gamma = np.linalg.lstsq(dF, fk, 2.220446049250313e-16 * max(m, ncol))[0]
-    corr = dG @ gamma
+    gamma = _least_squares(dF, fk)
+    corr = np.zeros(m)
     size = 0.0
     for j in range(m):
+        for k in range(ncol):
+            corr[j] += dG[j, k] * gamma[k]
         size = max(size, abs(corr[j]))
     scale = limit / size if size > limit > 0.0 else 1.0
     for j in range(m):
-        s = HG[last, idx[j]] - corr[j] * scale
+        s = HG[idx[j], last] - corr[j] * scale
         if not (math.isfinite(s) and s > 0.0):
-            out[:] = G
+            for jj in range(j):
+                out[idx[jj]] = G[idx[jj]]
             return count
         out[idx[j]] = s
     return count

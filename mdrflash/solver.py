@@ -499,10 +499,11 @@ def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
     return (z0, F, Fx, ncl, passes_prev + passes, st), bad
 
 
-def _anderson_step(Hg, HG, count, g, G):
+def _anderson_step(Hg, HG, cand, count, g, G):
     """Next factors of the Péclet fixed point ``g = G(g)`` by Anderson mixing over the last
-    iterates (``Hg``, ``HG``: :data:`PECLET_DEPTH` + 1 rows, the last ``count`` of them the
-    factors solved with and those their states produced; ``(g, G)`` is appended). Returns
+    iterates (``Hg``, ``HG``: one row of :data:`PECLET_DEPTH` + 1 per site, the last ``count``
+    columns the factors solved with and those their states produced, kept for the sites
+    marked in ``cand``, those where some factor was not 1; ``(g, G)`` is appended). Returns
     ``(next factors, new count)``; compiled: :func:`mdrflash.kernels_peclet.anderson_push_step`.
 
     With one iterate it is the plain step ``G``. Otherwise it takes ``G_k - ΔG γ`` with ``γ``
@@ -518,7 +519,7 @@ def _anderson_step(Hg, HG, count, g, G):
     about 0.4 ms a round at n = 5000, as much as two ring passes: docs/model/heat-3d.md.)"""
     from .kernels_peclet import anderson_push_step
     out = np.empty_like(G)
-    count = anderson_push_step(Hg, HG, count, g, G, out)
+    count = anderson_push_step(Hg, HG, count, g, G, cand, out)
     return out, count
 
 
@@ -554,8 +555,9 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     residual.
     """
     g = np.asarray(g_start, dtype=float)
-    Hg = np.empty((PECLET_DEPTH + 1, g.size))  # the last iterates: factors solved with,
-    HG = np.empty_like(Hg)  # and those their states produced (oldest first)
+    Hg = np.ones((g.size, PECLET_DEPTH + 1))  # the last iterates: factors solved with,
+    HG = np.ones_like(Hg)  # and those their states produced (oldest first)
+    cand = np.zeros(g.size, dtype=np.bool_)  # sites kept in them: some factor was not 1
     count = 0
     best, since = np.inf, 0
     residual = np.nan
@@ -567,7 +569,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
         residual = float(np.max(np.abs(g_new - g)) / scale)
         if residual <= PECLET_TOL:
             return out_row, bad, g, residual
-        if count >= 2 and np.max(np.abs(g_new - HG[count - 2])) <= PECLET_TOL * scale:
+        if count >= 2 and np.max(np.abs(g_new - HG[:, count - 2])) <= PECLET_TOL * scale:
             break  # G alternates between two contact configurations: no fixed point between them
         if residual < best:
             best, since = residual, 0
@@ -575,7 +577,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
             since += 1
             if since >= PECLET_STALL:
                 break  # no progress: the mixing hops between discrete contact configurations
-        g, count = _anderson_step(Hg, HG, count, g, g_new)
+        g, count = _anderson_step(Hg, HG, cand, count, g, g_new)
         out_row, bad = resolve(ctx.site_coupling(g), out_row)
     out_row = np.array(out_row, dtype=float)
     out_row[5] = kernels.ST_MAXIT
