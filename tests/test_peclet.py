@@ -201,3 +201,73 @@ def test_bad_input():
         m.Material(1e6, 1e4, lambda_elastomer=1.0, partition="mixed")
     with pytest.raises(m.ParameterError, match="Péclet number"):
         m.slide(z, DX, mat(diffusivity=1e-15), vbar=3, Fbar=5, conductance="peclet")
+
+
+def _anderson_numpy(gs, Gs):
+    """The Anderson step in plain NumPy (the formula of solver._anderson_step): G_k - ΔG γ,
+    γ the least-squares solution of Δf γ = f_k over the sites that moved, the correction
+    limited to max |f_k|."""
+    G = Gs[-1]
+    if len(gs) < 2:
+        return G
+    first = gs[0]
+    moved = np.zeros(G.shape, dtype=bool)
+    for a in gs[1:] + Gs:
+        moved |= a != first
+    idx = np.flatnonzero(moved)
+    f = [Gi[idx] - gi[idx] for gi, Gi in zip(gs, Gs)]
+    dF = np.stack([f[k + 1] - f[k] for k in range(len(f) - 1)], axis=1)
+    dG = np.stack([Gs[k + 1][idx] - Gs[k][idx] for k in range(len(Gs) - 1)], axis=1)
+    gamma = np.linalg.lstsq(dF, f[-1], rcond=None)[0]
+    corr = dG @ gamma
+    limit, size = np.max(np.abs(f[-1])), np.max(np.abs(corr))
+    if size > limit > 0.0:
+        corr *= limit / size
+    g = G.copy()
+    g[idx] = G[idx] - corr
+    return g
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_anderson_step_equals_the_numpy_formula(seed):
+    """The compiled step (history kept for the sites whose factor was ever not 1) against
+    the plain formula over the full history window; sites outside the contacts keep g = 1
+    bit for bit; with a dependent history column it still solves the least squares."""
+    from mdrflash import solver
+    n, depth = 400, solver.PECLET_DEPTH
+    rng = np.random.default_rng(seed)
+    sites = rng.choice(n, 30, replace=False)
+    late = sites[:5]  # sites whose factor leaves 1 only in later iterates
+
+    def factors(k):
+        g = np.ones(n)
+        g[sites] = 1.0 + 0.3 * rng.random(sites.size) * 0.5 ** k
+        if k < 3:
+            g[late] = 1.0
+        return g
+
+    Hg = np.ones((n, depth + 1))
+    HG = np.ones_like(Hg)
+    cand = np.zeros(n, dtype=bool)
+    count = 0
+    gs, Gs = [], []
+    g = np.ones(n)
+    for k in range(8):
+        G = factors(k)
+        gs.append(g)
+        Gs.append(G)
+        del gs[:-depth - 1], Gs[:-depth - 1]
+        want = _anderson_numpy(gs, Gs)
+        got, count = solver._anderson_step(Hg, HG, cand, count, g, G)
+        assert count == len(gs)
+        assert np.max(np.abs(got - want)) <= 1e-12
+        outside = np.setdiff1d(np.arange(n), sites)
+        assert np.all(got[outside] == 1.0)
+        g = got
+    # a history whose differences are linearly dependent (two equal steps)
+    A = np.array([[1.0, 2.0, 1.0], [0.0, 1.0, 0.0], [2.0, 0.5, 2.0], [1.0, 1.0, 1.0]])
+    b = np.array([1.0, 2.0, 0.5, 3.0])
+    from mdrflash.kernels_peclet import _least_squares
+    x = _least_squares(A, b)
+    ref = np.linalg.lstsq(A, b, rcond=None)[0]
+    assert np.allclose(A @ x, A @ ref, rtol=0, atol=1e-12)  # the same least-squares fit
