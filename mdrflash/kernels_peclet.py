@@ -259,6 +259,37 @@ def _least_squares(A, b):
 
 
 @njit(cache=True, nogil=True)
+def round_residuals(HG, count, g, G):
+    """``(max |G - g|/max G, max |G - G_2|/max G)`` of a round of the Péclet fixed point
+    (:func:`mdrflash.solver._peclet_loop`), ``G_2`` the factors two rounds back (column
+    ``count - 2`` of the history ``HG`` of :func:`anderson_push_step`; ``inf`` with fewer
+    than 2 rounds). One pass over the ring instead of five array operations; NaN in, NaN
+    out."""
+    n = g.shape[0]
+    top = -np.inf
+    dg = 0.0
+    d2 = 0.0
+    two = count >= 2
+    nan = False
+    for i in range(n):
+        Gi = G[i]
+        if Gi != Gi or g[i] != g[i]:
+            nan = True
+        if Gi > top:
+            top = Gi
+        d = abs(Gi - g[i])
+        if d > dg:
+            dg = d
+        if two:
+            d = abs(Gi - HG[i, count - 2])
+            if d > d2:
+                d2 = d
+    if nan:
+        return np.nan, np.nan
+    return dg / top, (d2 / top if two else np.inf)
+
+
+@njit(cache=True, nogil=True)
 def anderson_push_step(Hg, HG, count, g, G, cand, out):
     """Anderson step of the Péclet fixed point ``g = G(g)`` (:func:`mdrflash.solver._anderson_step`
     documents the method; this is its compiled form). ``Hg``, ``HG`` (``(n, depth + 1)``: one

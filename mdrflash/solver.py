@@ -552,8 +552,11 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     (two contact configurations, each giving the other's factors: e.g. two contacts that
     merge with one conductance and split with the other — the factor of a contact jumps where
     it merges, and a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its
-    residual.
+    residual. The method, its cost per round and what was measured not to pay (a looser force
+    tolerance in the intermediate rounds, a looser :data:`PECLET_TOL`):
+    :doc:`/model/heat-3d` ("Self-consistency", "Cost of the fixed point").
     """
+    from .kernels_peclet import round_residuals
     g = np.asarray(g_start, dtype=float)
     Hg = np.ones((g.size, PECLET_DEPTH + 1))  # the last iterates: factors solved with,
     HG = np.ones_like(Hg)  # and those their states produced (oldest first)
@@ -565,11 +568,10 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
             return out_row, bad, g, residual
         g_new = _site_factors(ctx, contact, heat(g), part())
-        scale = np.max(g_new)
-        residual = float(np.max(np.abs(g_new - g)) / scale)
+        residual, two_back = round_residuals(HG, count, g, g_new)
         if residual <= PECLET_TOL:
             return out_row, bad, g, residual
-        if count >= 2 and np.max(np.abs(g_new - HG[:, count - 2])) <= PECLET_TOL * scale:
+        if two_back <= PECLET_TOL:
             break  # G alternates between two contact configurations: no fixed point between them
         if residual < best:
             best, since = residual, 0

@@ -230,9 +230,10 @@ def _anderson_numpy(gs, Gs):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_compiled_anderson_step_equals_the_numpy_formula(seed):
-    """The compiled step (history kept for the sites whose factor was ever not 1) against
-    the plain formula over the full history window; sites outside the contacts keep g = 1
-    bit for bit; with a dependent history column it still solves the least squares."""
+    """The compiled step (history kept for the sites whose factor was ever not 1) and a
+    round's residuals against the plain formulas over the full history window; sites outside
+    the contacts keep g = 1 bit for bit; with a dependent history column the least squares
+    still fits as LAPACK's does."""
     from mdrflash import solver
     n, depth = 400, solver.PECLET_DEPTH
     rng = np.random.default_rng(seed)
@@ -257,6 +258,13 @@ def test_compiled_anderson_step_equals_the_numpy_formula(seed):
         gs.append(g)
         Gs.append(G)
         del gs[:-depth - 1], Gs[:-depth - 1]
+        from mdrflash.kernels_peclet import round_residuals
+        res, two_back = round_residuals(HG, count, g, G)
+        assert res == np.max(np.abs(G - g)) / np.max(G)
+        if len(Gs) >= 3:
+            assert two_back == pytest.approx(np.max(np.abs(G - Gs[-3])) / np.max(G), rel=1e-14)
+        else:
+            assert two_back == np.inf
         want = _anderson_numpy(gs, Gs)
         got, count = solver._anderson_step(Hg, HG, cand, count, g, G)
         assert count == len(gs)
