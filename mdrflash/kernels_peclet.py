@@ -24,6 +24,13 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _ring(i, n):
+    """``i % n`` for ``0 <= i < 2 n`` (the integer modulo cost ~10 ns a site, most of a
+    state's factor computation: docs/model/heat-3d.md)."""
+    return i - n if i >= n else i
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _response(b, pe, nb, lnpe0, dlnpe, npe, dyn):
     """``M(b, Pe)``, ``b`` in [0, 1] (see the module docstring)."""
     if b < 0.0:
@@ -72,7 +79,7 @@ def _mean_preserving(resp, wts, start, k0, k1, n, target, g0):
         f = -target
         df = 0.0
         for kk in range(k0, k1 + 1):
-            ii = (start + kk) % n
+            ii = _ring(start + kk, n)
             d = 1.0 + (g - 1.0) * wts[ii]
             f += resp[ii] / d
             df -= resp[ii] * wts[ii] / (d * d)
@@ -129,7 +136,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
     L = n * dx
     k = 0
     while k < n:
-        i = (start + k) % n
+        i = _ring(start + k, n)
         if not has[i]:
             k += 1
             continue
@@ -138,8 +145,8 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         xmin = lo[i] + (L if i < start else 0.0)
         xmax = hi[i] + (L if i < start else 0.0)
         while True:
-            j = (start + k + 1) % n
-            ii = (start + k) % n
+            j = _ring(start + k + 1, n)
+            ii = _ring(start + k, n)
             link = k + 1 < n and has[ii] and has[j] and (contact[j] if continuum else True)
             if not link:
                 break
@@ -158,7 +165,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         a0 = 0.0
         a1 = 0.0
         for kk in range(k0, k1 + 1):
-            ii = (start + kk) % n
+            ii = _ring(start + kk, n)
             sh = L if ii < start else 0.0
             q1 = p[ii] / dx
             d0 = (_F(hi[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn)
@@ -179,7 +186,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         if continuum and num * den > 0.0:
             # ramp weights of the cells and their static responses A_i (q1 or |q1| as above)
             for kk in range(k0, k1 + 1):
-                ii = (start + kk) % n
+                ii = _ring(start + kk, n)
                 sh = L if ii < start else 0.0
                 w = (part[ii, 1] - part[ii, 0]) / (ramp * dx)
                 wts[ii] = w if w < 1.0 else 1.0
@@ -189,10 +196,171 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
                 resp[ii] = (q1 if num == t0 else abs(q1)) * d0
             gr = _mean_preserving(resp, wts, start, k0, k1, n, den, gr)
             for kk in range(k0, k1 + 1):
-                ii = (start + kk) % n
+                ii = _ring(start + kk, n)
                 g[ii] = 1.0 + (gr - 1.0) * wts[ii]
         else:
             for kk in range(k0, k1 + 1):
-                g[(start + kk) % n] = gr
+                g[_ring(start + kk, n)] = gr
         k = k1 + 1
     return pe_top
+
+
+@njit(cache=True, nogil=True)
+def _least_squares(A, b):
+    """``x`` minimising ``|b - A x|`` for a tall ``A`` of a few columns (modified Gram-Schmidt
+    QR; a column whose remainder is below ``1e-12`` of its norm, dependent on the others,
+    gets ``x_j = 0``). The history of the Anderson step has at most
+    :data:`mdrflash.solver.PECLET_DEPTH` columns: this is ~10x cheaper than LAPACK's lstsq
+    called from here."""
+    m, nc = A.shape
+    Q = A.copy()
+    R = np.zeros((nc, nc))
+    keep = np.zeros(nc, dtype=np.bool_)
+    for j in range(nc):
+        norm0 = 0.0
+        for i in range(m):
+            norm0 += Q[i, j] * Q[i, j]
+        norm0 = math.sqrt(norm0)
+        for k in range(j):
+            if not keep[k]:
+                continue
+            d = 0.0
+            for i in range(m):
+                d += Q[i, k] * Q[i, j]
+            R[k, j] = d
+            for i in range(m):
+                Q[i, j] -= d * Q[i, k]
+        nrm = 0.0
+        for i in range(m):
+            nrm += Q[i, j] * Q[i, j]
+        nrm = math.sqrt(nrm)
+        if nrm > 1e-12 * norm0 and nrm > 0.0:
+            keep[j] = True
+            R[j, j] = nrm
+            for i in range(m):
+                Q[i, j] /= nrm
+    c = np.zeros(nc)
+    for j in range(nc):
+        if keep[j]:
+            d = 0.0
+            for i in range(m):
+                d += Q[i, j] * b[i]
+            c[j] = d
+    x = np.zeros(nc)
+    for j in range(nc - 1, -1, -1):
+        if not keep[j]:
+            continue
+        v = c[j]
+        for k in range(j + 1, nc):
+            if keep[k]:
+                v -= R[j, k] * x[k]
+        x[j] = v / R[j, j]
+    return x
+
+
+@njit(cache=True, nogil=True)
+def round_residuals(HG, count, g, G):
+    """``(max |G - g|/max G, max |G - G_2|/max G)`` of a round of the Péclet fixed point
+    (:func:`mdrflash.solver._peclet_loop`), ``G_2`` the factors two rounds back (column
+    ``count - 2`` of the history ``HG`` of :func:`anderson_push_step`; ``inf`` with fewer
+    than 2 rounds). One pass over the ring instead of five array operations; NaN in, NaN
+    out."""
+    n = g.shape[0]
+    top = -np.inf
+    dg = 0.0
+    d2 = 0.0
+    two = count >= 2
+    nan = False
+    for i in range(n):
+        Gi = G[i]
+        if Gi != Gi or g[i] != g[i]:
+            nan = True
+        if Gi > top:
+            top = Gi
+        d = abs(Gi - g[i])
+        if d > dg:
+            dg = d
+        if two:
+            d = abs(Gi - HG[i, count - 2])
+            if d > d2:
+                d2 = d
+    if nan:
+        return np.nan, np.nan
+    return dg / top, (d2 / top if two else np.inf)
+
+
+@njit(cache=True, nogil=True)
+def anderson_push_step(Hg, HG, count, g, G, cand, out):
+    """Anderson step of the Péclet fixed point ``g = G(g)`` (:func:`mdrflash.solver._anderson_step`
+    documents the method; this is its compiled form). ``Hg``, ``HG`` (``(n, depth + 1)``: one
+    row per site) hold the last ``count`` iterates (the factors solved with and those their
+    states produced, oldest first) of the sites marked in ``cand``; ``(g, G)`` is appended
+    (the oldest dropped when full), the next factors are written to ``out``. Returns the new
+    ``count``.
+
+    ``cand`` marks the sites where some ``g`` or ``G`` so far was not 1 (their rows of the
+    history are kept; a site joining has had ``g = G = 1`` in every iterate, so its row is
+    filled with 1): the others have ``g = G = 1`` throughout. Only sites whose factor moved in
+    some iterate take part (sites outside every contact keep their factor bit for bit); ``γ``
+    minimises ``|f_k - Δf γ|`` (least squares, ``f = G - g``), the step is ``G_k - ΔG γ`` with
+    the correction limited to ``max |f_k|`` (trust region); a step that is not finite or not
+    positive falls back to the plain one, ``G``."""
+    n, rows = Hg.shape
+    full = count == rows
+    if full:
+        count -= 1
+    idx = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        out[i] = G[i]
+        if not cand[i]:
+            if g[i] == 1.0 and G[i] == 1.0:
+                continue
+            cand[i] = True
+            for k in range(rows):
+                Hg[i, k] = 1.0
+                HG[i, k] = 1.0
+        elif full:
+            for k in range(count):
+                Hg[i, k] = Hg[i, k + 1]
+                HG[i, k] = HG[i, k + 1]
+        Hg[i, count] = g[i]
+        HG[i, count] = G[i]
+        v = Hg[i, 0]
+        for k in range(count + 1):
+            if Hg[i, k] != v or HG[i, k] != v:
+                idx[m] = i
+                m += 1
+                break
+    count += 1
+    if count < 2 or m == 0:
+        return count
+    ncol = count - 1
+    dF = np.empty((m, ncol))
+    dG = np.empty((m, ncol))
+    fk = np.empty(m)
+    limit = 0.0
+    last = count - 1
+    for j in range(m):
+        i = idx[j]
+        for k in range(ncol):
+            dF[j, k] = (HG[i, k + 1] - Hg[i, k + 1]) - (HG[i, k] - Hg[i, k])
+            dG[j, k] = HG[i, k + 1] - HG[i, k]
+        fk[j] = HG[i, last] - Hg[i, last]
+        limit = max(limit, abs(fk[j]))
+    gamma = _least_squares(dF, fk)
+    corr = np.zeros(m)
+    size = 0.0
+    for j in range(m):
+        for k in range(ncol):
+            corr[j] += dG[j, k] * gamma[k]
+        size = max(size, abs(corr[j]))
+    scale = limit / size if size > limit > 0.0 else 1.0
+    for j in range(m):
+        s = HG[idx[j], last] - corr[j] * scale
+        if not (math.isfinite(s) and s > 0.0):
+            for jj in range(j):
+                out[idx[jj]] = G[idx[jj]]
+            return count
+        out[idx[j]] = s
+    return count
