@@ -731,7 +731,15 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                                      MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
                                      vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
     else:
-        if FN is not None:
+        coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
+        if coupled_batch:
+            # the common coupled case: isothermal start and thermal solve of every row in one
+            # compiled call (the isothermal state is only the start: WARM_START_RTOL)
+            KC.solve_force_thermal_batch(rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling,
+                                         paper, FN, max(ctx.rtol, WARM_START_RTOL), ctx.rtol,
+                                         MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat), Theta,
+                                         W, Fo, C, Lo, Po, So, out, bad)
+        elif FN is not None:
             # a coupled row's isothermal state is only its thermal search's start: solved to
             # WARM_START_RTOL, the thermal search (to rtol) takes over from there
             rt = max(ctx.rtol, WARM_START_RTOL) if ctx.thermal else ctx.rtol
@@ -742,13 +750,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                 F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
                                                 W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
                 out[r] = (z0_given, F, Fx, Et, 1, st)
-        if ctx.thermal and FN is not None and not ctx.peclet:
-            # the common coupled case: every row's thermal solve in one compiled call
-            KC.solve_force_thermal_batch(rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling,
-                                         paper, FN, ctx.rtol, MAX_PASSES, 2.0 * vl[3],
-                                         _warm_start_max(mat), Theta, W, Fo, C, Lo, Po, So,
-                                         out, bad)
-        elif ctx.thermal:
+        if ctx.thermal and not coupled_batch:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
                 if not ctx.peclet:

@@ -476,36 +476,15 @@ def test_no_thermal_force_jump_where_many_sites_fold():
 # states") and the batch of rows
 # --------------------------------------------------------------------------------------
 
-def _rowwise_thermal(trace=None):
-    """A Python stand-in for ``solve_force_thermal_batch``: each row through
-    ``solve_force_thermal`` (compiled, or its Python body when ``trace`` is a list: then every
-    pass of the search appends ``(z0 + max z, F, contacts)``)."""
-    def batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol, maxit, th_min, th_max, Theta, W,
-              Fo, C, Lo, Po, So, out, bad):
-        n = Z.shape[1]
-        for r in range(Z.shape[0]):
-            Theta[r] = np.clip(1.0 + K0 * Po[r], th_min, th_max)
-            solve = KC.solve_force_thermal if trace is None else KC.solve_force_thermal.py_func
-            if trace is not None:
-                trace.append([])
-            z0, F, Fx, Et, passes, st, b = solve(
-                Z[r], slopes[r], ms[r], k, t0, vl, K0, np.empty(0), paper, FN[r], out[r, 0],
-                rtol, maxit, Theta[r], W[r], np.empty(n), Fo[r], C[r], Lo[r], Po[r], So[r])
-            out[r] = (z0, F, Fx, Et, out[r, 4] + passes, st)
-            bad[r] = b
-    return batch
-
-
-def test_thermal_batch_is_the_row_by_row_solve(monkeypatch):
-    """The one-call batch of coupled rows gives every row's state bit for bit as the row
-    solve does (warm start, passes, status)."""
+def test_each_row_of_a_thermal_batch_is_that_row_solved_alone():
+    """The one-call batch of coupled rows (isothermal start, thermal search, a scratch array
+    shared by the rows) gives every row's state bit for bit as a batch of that row alone."""
     from mdrflash import paper
     Z = paper.profiles(-1.0, 3)
     kw = dict(vbar=3.98107170553, Fbar=0.5, isothermal=False, scheme="continuum")
-    batch = m.slide(Z, paper.DX, paper.material(), **kw)
-    monkeypatch.setattr(KC, "solve_force_thermal_batch", _rowwise_thermal())
-    rows = m.slide(Z, paper.DX, paper.material(), **kw)
-    for a, b in zip(batch, rows):
+    batch = m.slide(Z[::-1], paper.DX, paper.material(), **kw)[::-1]
+    for z, a in zip(Z, batch):
+        b = m.slide(z, paper.DX, paper.material(), **kw)
         assert a.converged and a.iterations == b.iterations
         for name in ("w", "f", "p", "T", "tau", "contact", "contact_part"):
             assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
@@ -524,14 +503,21 @@ def test_thermal_search_grows_the_contact_depth_at_most_twofold(monkeypatch):
     compiled = m.slide(Z, paper.DX, paper.material(), **kw)
     trace = []
     compiled_pass = KC.thermal_pass
+    search = KC.solve_force_thermal.py_func
 
     def traced_pass(z, slope, z0, mm, *args):
         out = compiled_pass(z, slope, z0, mm, *args)
         trace[-1].append((z0 + z[mm], out[0], int(np.sum(args[-4]))))  # args[-4]: contacts
         return out
 
+    def traced_search(*args):
+        trace.append([])
+        return search(*args)
+
+    # the batch and the search run as Python (their bodies), every pass traced
     monkeypatch.setattr(KC, "thermal_pass", traced_pass)
-    monkeypatch.setattr(KC, "solve_force_thermal_batch", _rowwise_thermal(trace))
+    monkeypatch.setattr(KC, "solve_force_thermal", traced_search)
+    monkeypatch.setattr(KC, "solve_force_thermal_batch", KC.solve_force_thermal_batch.py_func)
     python = m.slide(Z, paper.DX, paper.material(), **kw)
     for r, (a, b, passes) in enumerate(zip(compiled, python, trace)):
         assert b.converged and a.iterations == b.iterations
