@@ -323,6 +323,8 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of the ``mdrflash`` console script; returns the exit code."""
+    from .memory import retain_freed_memory
+    retain_freed_memory()  # batches reuse their freed site arrays (no number changes)
     try:
         parser = build_parser()
         args, rest = parser.parse_known_args(argv)

@@ -621,3 +621,34 @@ def test_profile_stacks_are_reused_bit_for_bit_and_bounded(monkeypatch):
     warm = task.solve_chunk(pts[1], 0, 3)
     for name in task.VARIABLES:
         assert np.array_equal(cold[name], warm[name], equal_nan=True), name
+
+
+def test_retained_memory_reuses_the_pages_of_freed_site_arrays():
+    """After :func:`mdrflash.memory.retain_freed_memory` (called by the pool workers and the
+    command) a freed batch of site arrays is reused without new pages: counted as minor page
+    faults (not timed). A fresh process, so that the setting is off before."""
+    code = """
+import resource, numpy as np
+from mdrflash.memory import retain_freed_memory
+def faults():
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    a = [np.ones((200, 5000)) for _ in range(6)]
+    del a
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+faults()
+off = faults()
+ok = retain_freed_memory()
+faults()
+on = faults()
+print(ok, off, on)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT).stdout.split()
+    ok, off, on = out[0] == "True", int(out[1]), int(out[2])
+    if not sys.platform.startswith("linux"):
+        assert not ok
+        return
+    pages = 6 * 200 * 5000 * 8 // 4096
+    assert ok
+    assert off >= pages // 8  # without: glibc trims the freed top of its heap (~1/4 here)
+    assert on <= pages // 100  # with: every page reused

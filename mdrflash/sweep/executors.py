@@ -21,6 +21,7 @@ import threading
 import time
 
 from ..errors import ParameterError
+from ..memory import retain_freed_memory
 from .config import _integer
 
 log = logging.getLogger("mdrflash.sweep")
@@ -118,7 +119,8 @@ class Executor:
 
 
 def watch_parent(parent_pid, interval=0.5):
-    """Pool-worker initializer: exit when the submitting process ``parent_pid`` is gone.
+    """Pool-worker initializer: exit when the submitting process ``parent_pid`` is gone
+    (and :func:`retain_freed_memory`).
 
     A pool worker blocks on its task queue and would outlive a submitting process killed
     with SIGKILL: the queue's pipe never reports EOF, and the forkserver (the worker's actual
@@ -143,6 +145,7 @@ def watch_parent(parent_pid, interval=0.5):
         os._exit(1)
 
     threading.Thread(target=watch, name="mdrflash-parent-watch", daemon=True).start()
+    retain_freed_memory()
 
 
 def shutdown_pool(pool, interrupted):
