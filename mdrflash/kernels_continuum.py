@@ -938,6 +938,12 @@ def _pinned_indentation(z, slope, m, k, t0, vl, K0, Kc, paper, modes, site, th, 
 #: site's θ narrower than FOLD_CLOSE (relative) across which ``Σ f`` still differs by more
 #: than FOLD_GAP ``F_N`` holds a jump (a continuous ``Σ f`` would differ by ~1e-8 ``F_N``)
 FOLD_STAGES = 6
+#: before the force search has an upper bound, a step may at most multiply the contact depth
+#: ``z0 + max z`` by this (docs: model/continuum, "Force control of thermal states"): the
+#: first thermal pass, on the isothermal state's indentation, can carry far less force than
+#: the target (strong softening) with a slope from one or two contacts, and the unbounded
+#: step then went to full contact, a pass 50-100x dearer than one near the root
+DEPTH_GROWTH = 2.0
 FOLD_CLOSE = 1e-9
 FOLD_GAP = 1e-5
 
@@ -1144,18 +1150,74 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
             return z0, F, Fx, Et, passes, ST_THERMAL_JUMP if st == 0 else st, bad
         if st == 0:
             znew = _next_z0_power(z0, F, dF, FN, zc, lo, Flo, hi, Fhi, step2)
-            if hi == np.inf and znew - z0 <= 1e-12 * span:
-                znew = z0 + grow
-                grow *= 2.0
+            capped = False
+            if hi == np.inf:
+                if znew - z0 <= 1e-12 * span:
+                    znew = z0 + grow
+                    grow *= 2.0
+                elif z0 > zc and znew > zc + DEPTH_GROWTH * (z0 - zc):
+                    znew = zc + DEPTH_GROWTH * (z0 - zc)
+                    capped = True
         else:
             znew = 0.5 * (lo + hi)
+            capped = False
         step2 = step1
-        step1 = abs(znew - z0)
+        # a capped step is not a Newton step: the next ones are not held to halving it
+        step1 = np.inf if capped else abs(znew - z0)
         z0 = znew
         F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
                                               theta, w, s, f, c, L, P, S)
         passes += 1
     return z0, F, Fx, Et, passes, ST_MAXIT if st == 0 else st, bad
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _thermal_start(z0, F, dF, FN, zc):
+    """Start of the thermal search from the isothermal state at ``z0`` (force ``F``, slope
+    ``dF``, solved to a loose tolerance): one more step of the isothermal search, the local
+    power law (:func:`_next_z0_power`) or, where it does not apply, Newton; ``z0`` itself
+    when the step would leave contact."""
+    if F == FN or not (dF > 0.0) or not (F > 0.0) or z0 <= zc:
+        return z0
+    p = dF * (z0 - zc) / F
+    cand = zc + (z0 - zc) * (FN / F) ** (1.0 / p) if p > 0.5 else z0 - (F - FN) / dF
+    return cand if cand > zc else z0
+
+
+@njit(cache=True, nogil=True)
+def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_start, rtol, maxit,
+                              th_min, th_max, Theta, W, Fo, C, Lo, Po, So, out, bad):
+    """Coupled rows (uniform conductance), in one compiled call: per row the isothermal
+    state by :func:`solve_force` to ``rtol_start`` (it is only the start), one more step of
+    that search (:func:`_thermal_start`), then :func:`solve_force_thermal` to ``rtol`` from
+    there with the warm start ``θ = clip(1 + K0 P, th_min, th_max)`` of the isothermal
+    powers ``P``. On exit the arrays hold the thermal states, ``Theta`` their θ,
+    ``out[r] = (z0, F, Fx, E_free, passes, status)`` (passes of both searches) and ``bad[r]``
+    the site a status refers to."""
+    n = Z.shape[1]
+    s = np.empty(n)  # dw/dz0 of a pass (scratch)
+    Kc = np.empty(0)
+    for r in range(Z.shape[0]):
+        z = Z[r]
+        m = ms[r]
+        P = Po[r]
+        z0, F, _, passes0, _ = solve_force(z, slopes[r], m, t0, k, FN[r], rtol_start, maxit)
+        F, dF, _, _, _ = ring_pass(z, slopes[r], z0, m, t0, k, W[r], Fo[r], C[r], Lo[r], P,
+                                   So[r], paper)
+        th = Theta[r]
+        for i in range(n):
+            th[i] = min(max(1.0 + K0 * P[i], th_min), th_max)
+        z0, F, Fx, Et, passes, st, b = solve_force_thermal(
+            z, slopes[r], m, k, t0, vl, K0, Kc, paper, FN[r], _thermal_start(z0, F, dF, FN[r],
+                                                                              -z[m]),
+            rtol, maxit, th, W[r], s, Fo[r], C[r], Lo[r], P, So[r])
+        out[r, 0] = z0
+        out[r, 1] = F
+        out[r, 2] = Fx
+        out[r, 3] = Et
+        out[r, 4] = passes0 + passes
+        out[r, 5] = st
+        bad[r] = b
 
 
 @njit(cache=True, nogil=True)
@@ -1248,7 +1310,8 @@ def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau
     res = 0.0
     for i in range(n):
         ip = i + 1 if i + 1 < n else 0
-        tau[i] = tau0 * _phi(theta[i], vl) if thermal else tau0
+        # φ(1) = 1 exactly for either law: no libm call for the unheated sites (most of them)
+        tau[i] = tau0 * _phi(theta[i], vl) if thermal and theta[i] != 1.0 else tau0
         dz = z[ip] - z[i]
         if c[i]:
             nc += 1

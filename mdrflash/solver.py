@@ -34,6 +34,9 @@ POWER_MODELS = ("paper", "dissipated")
 ELASTIC_TERMS = ("trapezoid", "paper")
 SCHEMES = ("paper", "continuum")
 CONDUCTANCES = ("winkler", "peclet")
+#: force tolerance of the isothermal start of a coupled continuum row (docs: model/continuum,
+#: "Thermal states")
+WARM_START_RTOL = 1e-3
 #: fixed point of the Péclet-aware conductance: iterations and the change of the site
 #: factors g (relative to their largest) below which the state is consistent with them
 PECLET_MAXIT = 40
@@ -380,10 +383,14 @@ class _Context:
         return 1.0 / (2.0 * mat.lambda_star * self.dx * mat.T0) * self.k / self.dt
 
     def site_coupling(self, g):
-        """Per-site ``K_i = K λ*/λ_eff(g_i)`` (exactly ``K`` where ``g_i = 1``)."""
+        """Per-site ``K_i = K λ*/λ_eff(g_i)`` (exactly ``K`` where ``g_i = 1``; evaluated on
+        the other sites only, the contacts: a few % of the ring)."""
         K = self.coupling
-        return np.where(g == 1.0, K, K * self.material.lambda_star
-                        / self.material.contact_conductivity(g))
+        out = np.full(g.shape, K)
+        idx = np.flatnonzero(g != 1.0)
+        if idx.size:
+            out[idx] = K * self.material.lambda_star / self.material.contact_conductivity(g[idx])
+        return out
 
 
 def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
@@ -495,9 +502,12 @@ def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
     return (z0, F, Fx, ncl, passes_prev + passes, st), bad
 
 
-def _anderson_step(gs, Gs):
+def _anderson_step(Hg, HG, cand, count, g, G):
     """Next factors of the Péclet fixed point ``g = G(g)`` by Anderson mixing over the last
-    iterates (``gs``, ``Gs``: the factors solved with and those their states produce).
+    iterates (``Hg``, ``HG``: one row of :data:`PECLET_DEPTH` + 1 per site, the last ``count``
+    columns the factors solved with and those their states produced, kept for the sites
+    marked in ``cand``, those where some factor was not 1; ``(g, G)`` is appended). Returns
+    ``(next factors, new count)``; compiled: :func:`mdrflash.kernels_peclet.anderson_push_step`.
 
     With one iterate it is the plain step ``G``. Otherwise it takes ``G_k - ΔG γ`` with ``γ``
     minimising ``|f_k - Δf γ|`` (``f = G - g``, ``Δ`` the differences of successive iterates):
@@ -505,36 +515,15 @@ def _anderson_step(gs, Gs):
     grows with its own factor: measured factors -0.5 to -0.6 per step) plain iteration needs
     ~20 steps, this 6-10 (depth 3; depths 4-5 measured the same, 1 worse; restarting the
     history where the residual grows was worse too). Sites whose factor is the same in every
-    iterate keep it exactly (so sites outside contacts keep g = 1 bit for bit). The mixing's correction is limited to the
-    size of the current residual (a trust region: measured 4 instead of 5 non-converged rows
-    of 20 at v̄ = 10, F̄ = 50, κ = 1e-9, continuum), and a step that is not finite or not
-    positive falls back to the plain one."""
-    G = Gs[-1]
-    if len(gs) < 2:
-        return G
-    # only sites whose factor moved in some iterate take part (contacts: a few % of the ring)
-    first = gs[0]
-    moved = np.zeros(G.shape, dtype=bool)
-    for a in gs[1:] + Gs:
-        moved |= a != first
-    idx = np.flatnonzero(moved)
-    f = [Gi[idx] - gi[idx] for gi, Gi in zip(gs, Gs)]
-    dF = np.stack([f[k + 1] - f[k] for k in range(len(f) - 1)], axis=1)
-    dG = np.stack([Gs[k + 1][idx] - Gs[k][idx] for k in range(len(Gs) - 1)], axis=1)
-    gamma, *_ = np.linalg.lstsq(dF, f[-1], rcond=None)
-    corr = dG @ gamma
-    # trust region: the mixing moves no site further from G than the current residual (keeps
-    # an ill-conditioned or noisy history from throwing the factors far off)
-    limit = float(np.max(np.abs(f[-1])))
-    size = float(np.max(np.abs(corr))) if corr.size else 0.0
-    if size > limit > 0.0:
-        corr *= limit / size
-    step = G[idx] - corr
-    if not (np.all(np.isfinite(step)) and np.all(step > 0.0)):
-        return G
-    g = G.copy()
-    g[idx] = step
-    return g
+    iterate keep it exactly (so sites outside contacts keep g = 1 bit for bit). The mixing's
+    correction is limited to the size of the current residual (a trust region: measured 4
+    instead of 5 non-converged rows of 20 at v̄ = 10, F̄ = 50, κ = 1e-9, continuum), and a step
+    that is not finite or not positive falls back to the plain one. (In NumPy this step cost
+    about 0.4 ms a round at n = 5000, as much as two ring passes: docs/model/heat-3d.md.)"""
+    from .kernels_peclet import anderson_push_step
+    out = np.empty_like(G)
+    count = anderson_push_step(Hg, HG, count, g, G, cand, out)
+    return out, count
 
 
 def _site_factors(ctx, contact, p, part):
@@ -566,21 +555,26 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     (two contact configurations, each giving the other's factors: e.g. two contacts that
     merge with one conductance and split with the other — the factor of a contact jumps where
     it merges, and a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its
-    residual.
+    residual. The method, its cost per round and what was measured not to pay (a looser force
+    tolerance in the intermediate rounds, a looser :data:`PECLET_TOL`):
+    :doc:`/model/heat-3d` ("Self-consistency", "Cost of the fixed point").
     """
+    from .kernels_peclet import round_residuals
     g = np.asarray(g_start, dtype=float)
-    gs, Gs = [], []
+    Hg = np.ones((g.size, PECLET_DEPTH + 1))  # the last iterates: factors solved with,
+    HG = np.ones_like(Hg)  # and those their states produced (oldest first)
+    cand = np.zeros(g.size, dtype=np.bool_)  # sites kept in them: some factor was not 1
+    count = 0
     best, since = np.inf, 0
     residual = np.nan
     for _ in range(PECLET_MAXIT):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
             return out_row, bad, g, residual
         g_new = _site_factors(ctx, contact, heat(g), part())
-        scale = np.max(g_new)
-        residual = float(np.max(np.abs(g_new - g)) / scale)
+        residual, two_back = round_residuals(HG, count, g, g_new)
         if residual <= PECLET_TOL:
             return out_row, bad, g, residual
-        if len(Gs) >= 2 and np.max(np.abs(g_new - Gs[-2])) <= PECLET_TOL * scale:
+        if two_back <= PECLET_TOL:
             break  # G alternates between two contact configurations: no fixed point between them
         if residual < best:
             best, since = residual, 0
@@ -588,10 +582,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
             since += 1
             if since >= PECLET_STALL:
                 break  # no progress: the mixing hops between discrete contact configurations
-        gs.append(g)
-        Gs.append(g_new)
-        del gs[:-PECLET_DEPTH - 1], Gs[:-PECLET_DEPTH - 1]
-        g = _anderson_step(gs, Gs)
+        g, count = _anderson_step(Hg, HG, cand, count, g, g_new)
         out_row, bad = resolve(ctx.site_coupling(g), out_row)
     out_row = np.array(out_row, dtype=float)
     out_row[5] = kernels.ST_MAXIT
@@ -740,15 +731,26 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                                      MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
                                      vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
     else:
-        if FN is not None:
-            KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol, MAX_PASSES,
+        coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
+        if coupled_batch:
+            # the common coupled case: isothermal start and thermal solve of every row in one
+            # compiled call (the isothermal state is only the start: WARM_START_RTOL)
+            KC.solve_force_thermal_batch(rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling,
+                                         paper, FN, max(ctx.rtol, WARM_START_RTOL), ctx.rtol,
+                                         MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat), Theta,
+                                         W, Fo, C, Lo, Po, So, out, bad)
+        elif FN is not None:
+            # a coupled row's isothermal state is only its thermal search's start: solved to
+            # WARM_START_RTOL, the thermal search (to rtol) takes over from there
+            rt = max(ctx.rtol, WARM_START_RTOL) if ctx.thermal else ctx.rtol
+            KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, rt, MAX_PASSES,
                                  W, Fo, C, Lo, Po, So, out)
         else:
             for r in range(nr):
                 F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
                                                 W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
                 out[r] = (z0_given, F, Fx, Et, 1, st)
-        if ctx.thermal:
+        if ctx.thermal and not coupled_batch:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
                 if not ctx.peclet:
