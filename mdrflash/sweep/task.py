@@ -94,8 +94,8 @@ _cache_lock = threading.Lock()
 
 
 def profiles_of(params, r0, r1):
-    """Realisations ``r0 .. r1-1`` of a point's surface stacked, shape ``(r1 - r0, n)``
-    [m], read-only: :func:`profile_of` row by row, bit for bit.
+    """The realisations r0 to r1 - 1 of a point's surface, stacked (shape ``(r1 - r0, n)``
+    [m], read-only): :func:`profile_of` row by row, bit for bit.
 
     A self-affine stack depends only on ``n, dx, rms_height, hurst, seed`` and the range,
     not on the point's other parameters (v̄, F̄, materials, ...), so the last
