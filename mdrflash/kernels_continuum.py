@@ -1171,25 +1171,13 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
     return z0, F, Fx, Et, passes, ST_MAXIT if st == 0 else st, bad
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _thermal_start(z0, F, dF, FN, zc):
-    """Start of the thermal search from the isothermal state at ``z0`` (force ``F``, slope
-    ``dF``, solved to a loose tolerance): one more step of the isothermal search, the local
-    power law (:func:`_next_z0_power`) or, where it does not apply, Newton; ``z0`` itself
-    when the step would leave contact."""
-    if F == FN or not (dF > 0.0) or not (F > 0.0) or z0 <= zc:
-        return z0
-    p = dF * (z0 - zc) / F
-    cand = zc + (z0 - zc) * (FN / F) ** (1.0 / p) if p > 0.5 else z0 - (F - FN) / dF
-    return cand if cand > zc else z0
-
-
 @njit(cache=True, nogil=True)
 def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_start, rtol, maxit,
                               th_min, th_max, Theta, W, Fo, C, Lo, Po, So, out, bad):
     """Coupled rows (uniform conductance), in one compiled call: per row the isothermal
     state by :func:`solve_force` to ``rtol_start`` (it is only the start), one more step of
-    that search (:func:`_thermal_start`), then :func:`solve_force_thermal` to ``rtol`` from
+    that search (:func:`_next_z0_power`, bracketed by the first touch only; none where the
+    state meets ``FN`` exactly), then :func:`solve_force_thermal` to ``rtol`` from
     there with the warm start ``θ = clip(1 + K0 P, th_min, th_max)`` of the isothermal
     powers ``P``. On exit the arrays hold the thermal states, ``Theta`` their θ,
     ``out[r] = (z0, F, Fx, E_free, passes, status)`` (passes of both searches) and ``bad[r]``
@@ -1204,13 +1192,14 @@ def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_star
         z0, F, _, passes0, _ = solve_force(z, slopes[r], m, t0, k, FN[r], rtol_start, maxit)
         F, dF, _, _, _ = ring_pass(z, slopes[r], z0, m, t0, k, W[r], Fo[r], C[r], Lo[r], P,
                                    So[r], paper)
+        if F != FN[r]:
+            z0 = _next_z0_power(z0, F, dF, FN[r], -z[m], -z[m], 0.0, np.inf, np.inf, np.inf)
         th = Theta[r]
         for i in range(n):
             th[i] = min(max(1.0 + K0 * P[i], th_min), th_max)
         z0, F, Fx, Et, passes, st, b = solve_force_thermal(
-            z, slopes[r], m, k, t0, vl, K0, Kc, paper, FN[r], _thermal_start(z0, F, dF, FN[r],
-                                                                              -z[m]),
-            rtol, maxit, th, W[r], s, Fo[r], C[r], Lo[r], P, So[r])
+            z, slopes[r], m, k, t0, vl, K0, Kc, paper, FN[r], z0, rtol, maxit, th, W[r], s,
+            Fo[r], C[r], Lo[r], P, So[r])
         out[r, 0] = z0
         out[r, 1] = F
         out[r, 2] = Fx
