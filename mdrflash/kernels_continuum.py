@@ -730,8 +730,20 @@ def thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L
 
 
 @njit(cache=True, nogil=True)
+def thermal_sums(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, S):
+    """:func:`thermal_pass` writing only ``theta`` (the other arrays are left as they
+    were): the trial passes of the force search, whose states are not kept. Same arithmetic
+    as :func:`thermal_pass`, so the same ``(F, dF/dz0, Fx, E_free, status, bad_site)`` and
+    ``theta`` bit for bit."""
+    F, dF, Fx, Et, st, bad, _, _ = thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                       paper, theta, w, s, f, c, L, P, S, None,
+                                                       False)
+    return F, dF, Fx, Et, st, bad
+
+
+@njit(cache=True, nogil=True)
 def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, S,
-                        modes):
+                        modes, store=True):
     """:func:`thermal_pass` with other root choices at some sites.
 
     ``modes``: None (every site on the pass's rule; the compiled pass is then
@@ -746,6 +758,8 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
     :func:`thermal_pass` (``dF/dz0`` at fixed prescribed ``θ``) and the residual
     ``g = θ - 1 - K P`` of the :data:`PIN_THETA` site with its total derivative along
     ``z0`` at fixed ``θ`` (``θ - 1`` and 0 where nothing touches; 0, 0 without one).
+    With ``store`` False only ``theta`` is written (:func:`thermal_sums`): the same
+    arithmetic, so the same totals and temperatures bit for bit.
     """
     n = z.shape[0]
     per_site = Kc.shape[0] == n
@@ -754,14 +768,15 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
     dm = z[m] + z0
     if dm <= 0.0:
         for i in range(n):
-            w[i] = 0.0
-            s[i] = 0.0
-            f[i] = 0.0
-            c[i] = False
-            L[i] = 0.0
-            P[i] = 0.0
-            S[i, 0] = np.nan
-            S[i, 1] = np.nan
+            if store:
+                w[i] = 0.0
+                s[i] = 0.0
+                f[i] = 0.0
+                c[i] = False
+                L[i] = 0.0
+                P[i] = 0.0
+                S[i, 0] = np.nan
+                S[i, 1] = np.nan
             if modes is None:
                 theta[i] = 1.0
             elif modes[i] == PIN_THETA:
@@ -826,14 +841,15 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
                     if wb < TINY:
                         wb = 0.0
                         sb = 0.0
-                    w[i] = wb
-                    s[i] = sb
-                    f[i] = 0.0
-                    c[i] = False
-                    L[i] = 0.0
-                    P[i] = ef
-                    S[i, 0] = np.nan
-                    S[i, 1] = np.nan
+                    if store:
+                        w[i] = wb
+                        s[i] = sb
+                        f[i] = 0.0
+                        c[i] = False
+                        L[i] = 0.0
+                        P[i] = ef
+                        S[i, 0] = np.nan
+                        S[i, 1] = np.nan
                     theta[i] = th
                     Etot += ef
                     wa = wb
@@ -859,14 +875,15 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
             dF += dfk
             Fx += fk * slope[i]
             Etot += ef
-            w[i] = wb
-            s[i] = sb
-            f[i] = k * fk
-            c[i] = outc
-            L[i] = Li
-            P[i] = Pi
-            S[i, 0] = s1 if s1 >= 0.0 else np.nan
-            S[i, 1] = s2 if s2 >= 0.0 else np.nan
+            if store:
+                w[i] = wb
+                s[i] = sb
+                f[i] = k * fk
+                c[i] = outc
+                L[i] = Li
+                P[i] = Pi
+                S[i, 0] = s1 if s1 >= 0.0 else np.nan
+                S[i, 1] = s2 if s2 >= 0.0 else np.nan
             theta[i] = th
             wa = wb
             sa = sb
@@ -944,6 +961,10 @@ FOLD_STAGES = 6
 #: the target (strong softening) with a slope from one or two contacts, and the unbounded
 #: step then went to full contact, a pass 50-100x dearer than one near the root
 DEPTH_GROWTH = 2.0
+#: the force search's trial passes store only θ (:func:`thermal_sums`); the pass after one
+#: within this relative force residual of the target stores the whole state (it usually
+#: ends the search: Newton's next residual is ~ its square)
+STORE_NEAR = 3e-5
 FOLD_CLOSE = 1e-9
 FOLD_GAP = 1e-5
 
@@ -1078,8 +1099,13 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
         lo_theta[i] = theta[i]
     last_lo = True  # which of the two holds the last complete pass
     retried = np.nan  # the failed upper bound retried from the state at lo
-    F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
+    # trial passes write only θ (thermal_sums); the warm start of the last one is kept, and
+    # where its state is returned the pass is repeated, storing, from that warm start (the
+    # same state bit for bit); a pass expected to end the search is a storing one
+    warm = theta.copy()
+    F, dF, Fx, Et, st, bad = thermal_sums(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
                                           w, s, f, c, L, P, S)
+    stored = False
     passes = 1
     tol = rtol * FN
     hi = np.inf
@@ -1091,6 +1117,11 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
     while passes < maxit:
         if st == 0:
             if abs(F - FN) <= tol:
+                if not stored:
+                    theta[:] = warm
+                    F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                          paper, theta, w, s, f, c, L, P, S)
+                    passes += 1
                 return z0, F, Fx, Et, passes, ST_OK, bad
             if F < FN:
                 lo = z0
@@ -1105,6 +1136,11 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
         else:
             # no admissible temperature at this indentation: an upper bound of the search
             if z0 <= lo:
+                if not stored:
+                    theta[:] = warm
+                    F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                          paper, theta, w, s, f, c, L, P, S)
+                    passes += 1
                 return z0, F, Fx, Et, passes, st, bad
             hi = z0
             Fhi = np.inf
@@ -1118,8 +1154,10 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
                 z0 = hi
                 theta[:] = lo_theta
                 hi = np.inf
-                F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
+                warm[:] = theta
+                F, dF, Fx, Et, st, bad = thermal_sums(z, slope, z0, m, k, t0, vl, K0, Kc,
                                                       paper, theta, w, s, f, c, L, P, S)
+                stored = False
                 passes += 1
                 continue
             z0 = lo if FN - Flo < Fhi - FN else hi
@@ -1164,16 +1202,29 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
         step2 = step1
         # a capped step is not a Newton step: the next ones are not held to halving it
         step1 = np.inf if capped else abs(znew - z0)
+        # the last pass within STORE_NEAR of the target: this one will likely end the search
+        stored = st == 0 and abs(F - FN) <= STORE_NEAR * FN
         z0 = znew
-        F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
-                                              theta, w, s, f, c, L, P, S)
+        if stored:
+            F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
+                                                  theta, w, s, f, c, L, P, S)
+        else:
+            warm[:] = theta
+            F, dF, Fx, Et, st, bad = thermal_sums(z, slope, z0, m, k, t0, vl, K0, Kc, paper,
+                                                  theta, w, s, f, c, L, P, S)
+        passes += 1
+    if not stored:
+        theta[:] = warm
+        F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
+                                              w, s, f, c, L, P, S)
         passes += 1
     return z0, F, Fx, Et, passes, ST_MAXIT if st == 0 else st, bad
 
 
 @njit(cache=True, nogil=True)
 def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_start, rtol, maxit,
-                              th_min, th_max, Theta, W, Fo, C, Lo, Po, So, out, bad):
+                              th_min, th_max, Theta, W, Fo, C, Lo, Po, So, out, bad, dx, tau0,
+                              pscale, inv_C, T0, Tau, Pw, Tt, summ):
     """Coupled rows (uniform conductance), in one compiled call: per row the isothermal
     state by :func:`solve_force` to ``rtol_start`` (it is only the start), one more step of
     that search (:func:`_next_z0_power`, bracketed by the first touch only; none where the
@@ -1181,7 +1232,9 @@ def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_star
     there with the warm start ``θ = clip(1 + K0 P, th_min, th_max)`` of the isothermal
     powers ``P``. On exit the arrays hold the thermal states, ``Theta`` their θ,
     ``out[r] = (z0, F, Fx, E_free, passes, status)`` (passes of both searches) and ``bad[r]``
-    the site a status refers to."""
+    the site a status refers to; each row's :func:`state_summary` (``Tau``, ``Pw``, ``Tt``,
+    ``summ[r]``, with the uniform ``inv_C``) follows its solve, while its arrays are still in
+    cache."""
     n = Z.shape[1]
     s = np.empty(n)  # dw/dz0 of a pass (scratch)
     Kc = np.empty(0)
@@ -1207,6 +1260,8 @@ def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_star
         out[r, 4] = passes0 + passes
         out[r, 5] = st
         bad[r] = b
+        _summary_row(summ[r], z, dx, C[r], Lo[r], P, th, tau0, vl, pscale, inv_C, T0, True,
+                     Tau[r], Pw[r], Tt[r])
 
 
 @njit(cache=True, nogil=True)

@@ -205,9 +205,9 @@ class SlideResult:
         return out
 
 
-def _as_profile(profile):
+def _as_profile(profile, copy=True):
     try:
-        z = np.array(profile, dtype=np.float64)
+        z = np.array(profile, dtype=np.float64, copy=True if copy else None)
     except (TypeError, ValueError):
         raise ParameterError("profile must be a numeric 1-D or 2-D array of heights [m]") from None
     if z.ndim not in (1, 2):
@@ -229,7 +229,7 @@ def _one_of(names, values):
 
 def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None, Fbar=None,
           indentation=None, isothermal=True, power="paper", elastic_term="trapezoid",
-          scheme="paper", conductance="winkler", rtol=FORCE_RTOL, strict=True):
+          scheme="paper", conductance="winkler", rtol=FORCE_RTOL, strict=True, _table=False):
     """Steady sliding of the Kelvin chain over ``profile`` (:doc:`/model/chain`, :doc:`/model/temperature`).
 
     Parameters
@@ -279,7 +279,7 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
     SlideResult or list of SlideResult
         One result per row for a 2-D profile.
     """
-    z = _as_profile(profile)
+    z = _as_profile(profile, copy=not _table)  # (a result keeps its row of the copy)
     dx = check_finite_positive("dx", dx)
     if not isinstance(material, Material):
         raise ParameterError("material must be a mdrflash.Material")
@@ -343,8 +343,27 @@ def slide(profile, dx, material, *, velocity=None, vbar=None, normal_force=None,
                    trap=1.0 if elastic_term == "trapezoid" else 0.0, rtol=rtol, strict=strict,
                    thermal=thermal_solve, scheme=scheme, conductance=conductance)
     solve = _solve_rows if scheme == "paper" else _solve_rows_continuum
-    results = solve(rows, slopes, ms, h, FN, None if FN is not None else z0_given, ctx)
-    return results if z.ndim == 2 else results[0]
+    results = solve(rows, slopes, ms, h, FN, None if FN is not None else z0_given, ctx,
+                    table=_table)
+    return results if z.ndim == 2 or _table else results[0]
+
+
+def slide_observables(profile, dx, material, **kwargs):
+    """The scalar observables of :func:`slide` for every row, as arrays, without the site
+    arrays: what a sweep stores (:doc:`/guide/sweeps`), with less work per row.
+
+    Takes the arguments of :func:`slide`. Returns a dict of 1-D arrays, one entry per row of
+    ``profile`` (a 1-D profile is one row), named as the :class:`SlideResult` attributes
+    ``mu, normal_force, tangential_force, indentation, n_contact, contact_fraction,
+    contact_length, contact_slope, rms_slope, Fbar, force_residual, n_clipped, converged,
+    status, status_site, iterations, dT_mean, dT_flash, residual, energy_residual,
+    released_power``; each is bit for bit the attribute of ``slide``'s result, with NaN
+    where that is None (no λ*, no thermal solve, displacement control). ``strict`` as in
+    :func:`slide`.
+    """
+    if "_table" in kwargs:
+        raise TypeError("slide_observables() got an unexpected keyword argument '_table'")
+    return slide(profile, dx, material, _table=True, **kwargs)
 
 
 @dataclass
@@ -393,7 +412,7 @@ class _Context:
         return out
 
 
-def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
+def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     nr, n = rows.shape
     x0 = 1.0 / ctx.vbar  # dt/τ0
     e = math.exp(-x0)
@@ -460,17 +479,16 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx):
                                     Tau, Tt, summ)
         if ctx.peclet and not ctx.thermal:
             _peclet_isothermal(ctx, Pw, C, None, Tt, summ, Inv, (3, 4), G)
-    results = []
-    for r in range(nr):
-        z0, F, Fx, ncl, passes, st = out[r]
-        nc, rms, cs, dT_mean, dT_flash, residual, released = summ[r]
-        results.append(_result(rows[r], h[r], z0, F, Fx, int(ncl), int(passes), int(st),
-                               int(bad[r]), None if FN is None else FN[r], ctx, W[r], Fo[r],
-                               C[r], Pw[r], Tau[r], Tt[r] if temps else None,
-                               Theta[r] if ctx.thermal else None, int(nc), nc * ctx.dx, rms,
-                               cs, dT_mean, dT_flash, residual, released, None, None,
-                               None if G is None else G[r], Pres[r]))
-    return results
+    obs = _observables(ctx, h, FN, out[:, 0], out[:, 1], out[:, 2], out[:, 4], out[:, 5], bad,
+                       Pw.sum(axis=1), summ[:, 0], summ[:, 0] * ctx.dx, summ[:, 1], summ[:, 2],
+                       summ[:, 3], summ[:, 4], summ[:, 5], summ[:, 6], out[:, 3], n)
+
+    def arrays(r):
+        return dict(w=W[r], f=Fo[r], contact=C[r], p=Pw[r], tau=Tau[r],
+                    T=Tt[r] if temps else None, peclet_factor=None if G is None else G[r],
+                    peclet_residual=float(Pres[r]))
+
+    return _finish(ctx, rows, FN, out[:, 0], obs, table, arrays)
 
 
 def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
@@ -652,54 +670,96 @@ def _inputs(ctx, FN, z0):
     return d
 
 
-def _result(z, h, z0, F, Fx, ncl, passes, st, bad, FN, ctx, w, f, contact, p, tau, T, theta,
-            nc, contact_length, rms, cs, dT_mean, dT_flash, residual, released, part, measure,
-            factor=None, peclet_residual=float("nan")):
-    """Assemble a :class:`SlideResult` (status, residuals, failure handling)."""
-    n = z.shape[0]
-    inputs = _inputs(ctx, FN, z0)
-    if T is None:
-        dT_mean = dT_flash = residual = None
-    else:
-        dT_mean = float(dT_mean)
-        dT_flash = float(dT_flash)
-        residual = float(residual) if theta is not None else None
-    mu = Fx / F if F > 0 else float("nan")
-    ptot = float(p.sum())
-    e_res = (Fx * ctx.v0 - ptot) / (Fx * ctx.v0) if Fx != 0 else float("nan")
-    force_res = None if FN is None else (F - FN) / FN
-    ok = st == kernels.ST_OK or (st in (kernels.ST_JUMP, kernels.ST_THERMAL_JUMP)
-                                 and abs(force_res) <= ctx.rtol)
-    status = Status(st)
-    site = bad if st in (kernels.ST_INCONSISTENT, kernels.ST_NO_TEMPERATURE,
-                         kernels.ST_THERMAL_JUMP) and bad >= 0 else -1
-    if not ok and st in (kernels.ST_MAXIT, kernels.ST_INCONSISTENT, kernels.ST_NO_TEMPERATURE):
-        if ctx.strict:
-            raise ConvergenceError(f"slide did not converge: {status.describe(site)}; "
-                                   f"force residual {force_res}, {passes} passes")
-        mu = Fx = z0 = float("nan")
-        dT_mean = dT_flash = float("nan") if T is not None else None
-        cs = float("nan")
-    return SlideResult(
-        mu=float(mu), normal_force=float(F), tangential_force=float(Fx), indentation=float(z0),
-        n_contact=nc, contact_fraction=nc / n, contact_length=float(contact_length),
-        contact_slope=cs, rms_slope=rms, vbar=ctx.vbar,
-        Fbar=float(F / (ctx.k * h)) if h > 0 else float("nan"),
-        force_residual=None if force_res is None else float(force_res), n_clipped=ncl,
-        converged=bool(ok), status=status, iterations=passes, velocity=ctx.v0, dx=ctx.dx,
-        isothermal=not ctx.thermal, power=ctx.power, w=w, f=f, contact=contact, p=p,
-        T=T, tau=tau, dT_mean=dT_mean, dT_flash=dT_flash, residual=residual,
-        energy_residual=float(e_res), status_site=site, released_power=float(released),
-        scheme=ctx.scheme, contact_part=part, contact_measure=measure, profile=z,
-        material=ctx.material, inputs=inputs, conductance=ctx.conductance,
-        peclet_factor=factor, peclet_residual=float(peclet_residual))
+def _observables(ctx, h, FN, z0, F, Fx, passes, st, bad, ptot, nc, contact_length, rms, cs,
+                 dT_mean, dT_flash, residual, released, ncl, n):
+    """Scalar observables of a solved batch, one entry per row (status, residuals, the
+    handling of failed rows): what :class:`SlideResult` holds and a sweep stores.
+
+    Every input is an array over the rows (``FN`` None for displacement control); the
+    summary's temperature columns are ignored without λ*, its residual without the thermal
+    solve (the entries are then NaN). Rows whose solve failed (iteration limit, no
+    consistent contact set, no admissible temperature) get NaN ``mu``,
+    ``tangential_force``, ``indentation``, ``contact_slope`` and temperatures; with
+    ``ctx.strict`` the first of them raises :class:`ConvergenceError` instead.
+    """
+    nr = z0.shape[0]
+    temps = ctx.material.lambda_star is not None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu = np.where(F > 0, Fx / F, np.nan)
+        fxv = Fx * ctx.v0
+        e_res = np.where(Fx != 0, (fxv - ptot) / fxv, np.nan)
+        force_res = np.full(nr, np.nan) if FN is None else (F - FN) / FN
+        Fbar = np.where(h > 0, F / (ctx.k * h), np.nan)
+    jump = (st == kernels.ST_JUMP) | (st == kernels.ST_THERMAL_JUMP)
+    ok = (st == kernels.ST_OK) | (jump & (np.abs(force_res) <= ctx.rtol))
+    at_site = ((st == kernels.ST_INCONSISTENT) | (st == kernels.ST_NO_TEMPERATURE)
+               | (st == kernels.ST_THERMAL_JUMP))
+    site = np.where(at_site & (bad >= 0), bad, -1)
+    failed = ~ok & ((st == kernels.ST_MAXIT) | (st == kernels.ST_INCONSISTENT)
+                    | (st == kernels.ST_NO_TEMPERATURE))
+    if ctx.strict and failed.any():
+        r = int(np.flatnonzero(failed)[0])
+        fr = None if FN is None else float(force_res[r])
+        raise ConvergenceError(f"slide did not converge: "
+                               f"{Status(int(st[r])).describe(int(site[r]))}; force residual "
+                               f"{fr}, {int(passes[r])} passes")
+    nan = np.full(nr, np.nan)
+    out = dict(
+        mu=np.where(failed, np.nan, mu), normal_force=np.asarray(F, dtype=float),
+        tangential_force=np.where(failed, np.nan, Fx),
+        indentation=np.where(failed, np.nan, z0),
+        n_contact=nc.astype(np.int64), contact_fraction=nc.astype(np.int64) / n,
+        contact_length=np.asarray(contact_length, dtype=float),
+        contact_slope=np.where(failed, np.nan, cs), rms_slope=np.asarray(rms, dtype=float),
+        Fbar=Fbar, force_residual=force_res, n_clipped=np.asarray(ncl).astype(np.int64),
+        converged=ok, status=st.astype(np.int64), status_site=site,
+        iterations=passes.astype(np.int64),
+        dT_mean=np.where(failed, np.nan, dT_mean) if temps else nan,
+        dT_flash=np.where(failed, np.nan, dT_flash) if temps else nan,
+        residual=np.asarray(residual, dtype=float) if temps and ctx.thermal else nan,
+        energy_residual=e_res, released_power=np.asarray(released, dtype=float))
+    return out
+
+
+def _finish(ctx, rows, FN, z0, obs, table, arrays):
+    """The rows' results: ``obs`` (:func:`_observables`) as a table of arrays, or one
+    :class:`SlideResult` per row with its site arrays ``arrays(r)`` (``z0``: the solved
+    indentations, for the inputs that re-create a row)."""
+    if table:
+        return obs
+    temps = ctx.material.lambda_star is not None
+    results = []
+    for r in range(rows.shape[0]):
+        fr = None if FN is None else float(obs["force_residual"][r])
+        results.append(SlideResult(
+            mu=float(obs["mu"][r]), normal_force=float(obs["normal_force"][r]),
+            tangential_force=float(obs["tangential_force"][r]),
+            indentation=float(obs["indentation"][r]), n_contact=int(obs["n_contact"][r]),
+            contact_fraction=float(obs["contact_fraction"][r]),
+            contact_length=float(obs["contact_length"][r]),
+            contact_slope=float(obs["contact_slope"][r]),
+            rms_slope=float(obs["rms_slope"][r]), vbar=ctx.vbar, Fbar=float(obs["Fbar"][r]),
+            force_residual=fr, n_clipped=int(obs["n_clipped"][r]),
+            converged=bool(obs["converged"][r]), status=Status(int(obs["status"][r])),
+            iterations=int(obs["iterations"][r]), velocity=ctx.v0, dx=ctx.dx,
+            isothermal=not ctx.thermal, power=ctx.power,
+            dT_mean=float(obs["dT_mean"][r]) if temps else None,
+            dT_flash=float(obs["dT_flash"][r]) if temps else None,
+            residual=float(obs["residual"][r]) if temps and ctx.thermal else None,
+            energy_residual=float(obs["energy_residual"][r]),
+            status_site=int(obs["status_site"][r]),
+            released_power=float(obs["released_power"][r]), scheme=ctx.scheme,
+            profile=rows[r], material=ctx.material,
+            inputs=_inputs(ctx, None if FN is None else FN[r], z0[r]),
+            conductance=ctx.conductance, **arrays(r)))
+    return results
 
 
 # --------------------------------------------------------------------------------------
 # continuum scheme (§8)
 # --------------------------------------------------------------------------------------
 
-def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
+def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     KC = kernels_continuum
     nr, n = rows.shape
     t = ctx.vbar  # τ0/dt
@@ -738,7 +798,8 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
             KC.solve_force_thermal_batch(rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling,
                                          paper, FN, max(ctx.rtol, WARM_START_RTOL), ctx.rtol,
                                          MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat), Theta,
-                                         W, Fo, C, Lo, Po, So, out, bad)
+                                         W, Fo, C, Lo, Po, So, out, bad, ctx.dx, ctx.tau0,
+                                         pscale, Inv[0], mat.T0, Tau, Pw, Tt, summ)
         elif FN is not None:
             # a coupled row's isothermal state is only its thermal search's start: solved to
             # WARM_START_RTOL, the thermal search (to rtol) takes over from there
@@ -778,23 +839,24 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx):
                         lambda r=r: So[r] * ctx.dx, out[r], bad[r], g0)
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
-        KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,
-                               mat.T0, temps, Tau, Pw, Tt, summ)
+        if not coupled_batch:  # (the coupled batch made its rows' summaries)
+            KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,
+                                   mat.T0, temps, Tau, Pw, Tt, summ)
         if ctx.peclet and not ctx.thermal:
             _peclet_isothermal(ctx, Pw, C, So * ctx.dx, Tt, summ, Inv, (4, 5), G)
-    So *= ctx.dx
-    Lo *= ctx.dx
-    results = []
-    for r in range(nr):
-        z0, F, Fx, Et, passes, st = out[r]
-        nc, lc, rms, cs, dT_mean, dT_flash, residual = summ[r]
-        results.append(_result(rows[r], h[r], z0, F, Fx, 0, int(passes), int(st), int(bad[r]),
-                               None if FN is None else FN[r], ctx, W[r], Fo[r], C[r], Pw[r],
-                               Tau[r], Tt[r] if temps else None,
-                               Theta[r] if ctx.thermal else None, int(nc), lc, rms, cs,
-                               dT_mean, dT_flash, residual, pscale * Et, So[r], Lo[r],
-                               None if G is None else G[r], Pres[r]))
-    return results
+    obs = _observables(ctx, h, FN, out[:, 0], out[:, 1], out[:, 2], out[:, 4], out[:, 5], bad,
+                       Pw.sum(axis=1), summ[:, 0], summ[:, 1], summ[:, 2], summ[:, 3],
+                       summ[:, 4], summ[:, 5], summ[:, 6], pscale * out[:, 3], np.zeros(nr), n)
+    if not table:
+        So *= ctx.dx
+        Lo *= ctx.dx
+
+    def arrays(r):
+        return dict(w=W[r], f=Fo[r], contact=C[r], p=Pw[r], tau=Tau[r],
+                    T=Tt[r] if temps else None, contact_part=So[r], contact_measure=Lo[r],
+                    peclet_factor=None if G is None else G[r], peclet_residual=float(Pres[r]))
+
+    return _finish(ctx, rows, FN, out[:, 0], obs, table, arrays)
 
 
 def _thermal_row_continuum(z, slope, m, out_prev, FN, ctx, w, f, c, L, P, S, inv_C, theta,

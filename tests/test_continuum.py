@@ -502,20 +502,27 @@ def test_thermal_search_grows_the_contact_depth_at_most_twofold(monkeypatch):
     kw = dict(vbar=3.98107170553, Fbar=0.5, isothermal=False, scheme="continuum")
     compiled = m.slide(Z, paper.DX, paper.material(), **kw)
     trace = []
-    compiled_pass = KC.thermal_pass
     search = KC.solve_force_thermal.py_func
+    storing = KC.thermal_pass
 
-    def traced_pass(z, slope, z0, mm, *args):
-        out = compiled_pass(z, slope, z0, mm, *args)
-        trace[-1].append((z0 + z[mm], out[0], int(np.sum(args[-4]))))  # args[-4]: contacts
-        return out
+    def traced(compiled):
+        # a trial pass (thermal_sums) leaves the contact mask as it was: count its contacts
+        # by the storing pass of the same inputs, on copies
+        def traced_pass(z, slope, z0, mm, *args):
+            probe = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
+            storing(z, slope, z0, mm, *probe)
+            out = compiled(z, slope, z0, mm, *args)
+            trace[-1].append((z0 + z[mm], out[0], int(np.sum(probe[-4]))))  # [-4]: contacts
+            return out
+        return traced_pass
 
     def traced_search(*args):
         trace.append([])
         return search(*args)
 
     # the batch and the search run as Python (their bodies), every pass traced
-    monkeypatch.setattr(KC, "thermal_pass", traced_pass)
+    monkeypatch.setattr(KC, "thermal_pass", traced(KC.thermal_pass))
+    monkeypatch.setattr(KC, "thermal_sums", traced(KC.thermal_sums))
     monkeypatch.setattr(KC, "solve_force_thermal", traced_search)
     monkeypatch.setattr(KC, "solve_force_thermal_batch", KC.solve_force_thermal_batch.py_func)
     python = m.slide(Z, paper.DX, paper.material(), **kw)
@@ -528,3 +535,65 @@ def test_thermal_search_grows_the_contact_depth_at_most_twofold(monkeypatch):
         assert passes[0][1] < 0.2 * FN  # the strong-softening start the cap is for
         assert all(d1 <= 2.0 * d0 * (1 + 1e-12) for d0, d1 in zip(depths, depths[1:])), depths
         assert max(c for _, _, c in passes) <= 4 * b.n_contact + 10
+
+
+@pytest.mark.parametrize("hurst, vbar, Fbar", [(-1.0, 3.98107170553, 0.5), (-1.0, 0.1, 36.8),
+                                               (0.7, 1.0, 10.8), (0.7, 10.0, 50.0)])
+def test_a_trial_pass_is_the_storing_pass_without_its_arrays(hurst, vbar, Fbar):
+    """thermal_sums (the force search's trial passes) returns thermal_pass's totals and
+    temperatures bit for bit, from the same warm start, and writes no other array."""
+    from mdrflash import paper
+    mt = paper.material()
+    r = m.slide(paper.profiles(hurst, 1)[0], paper.DX, mt, vbar=vbar, Fbar=Fbar,
+                isothermal=False, scheme="continuum")
+    z = r.profile
+    n = z.size
+    slope = (z - np.roll(z, -1)) / paper.DX
+    mm = int(np.argmax(z))
+    k = mt.stiffness(paper.DX)
+    K0 = 1.0 / (2.0 * mt.lambda_star * paper.DX * mt.T0) * k * vbar / mt.relaxation_time
+    vl = mt.viscosity_law_tuple()
+    rng = np.random.default_rng(1)
+    for z0 in (r.indentation, r.indentation * (1 + 1e-3), r.indentation * (1 - 1e-2)):
+        warm = r.T / mt.T0 * (1.0 + 0.01 * rng.random(n))  # off the state's own θ
+        arrays = [np.full(n, 7.0), np.full(n, 7.0), np.full(n, 7.0),
+                  np.zeros(n, dtype=np.bool_), np.full(n, 7.0), np.full(n, 7.0),
+                  np.full((n, 2), 7.0)]
+        kept = [a.copy() for a in arrays]
+        th_a, th_b = warm.copy(), warm.copy()
+        a = KC.thermal_sums(z, slope, z0, mm, k, vbar, vl, K0, np.empty(0), True, th_a,
+                            *arrays)
+        b = KC.thermal_pass(z, slope, z0, mm, k, vbar, vl, K0, np.empty(0), True, th_b,
+                            *[x.copy() for x in arrays])
+        assert a == b and a[4] == 0
+        assert np.array_equal(th_a, th_b)
+        for x, y in zip(arrays, kept):
+            assert np.array_equal(x, y)
+
+
+@pytest.mark.parametrize("store_near", [0.0, np.inf])
+def test_which_passes_store_changes_nothing_but_the_pass_count(monkeypatch, store_near):
+    """The search run as Python with every pass a trial one (STORE_NEAR = 0: each returned
+    state is its trial pass repeated, storing, from its warm start) or every pass storing
+    (STORE_NEAR = inf) ends on the compiled default's states bit for bit: the same z0, μ,
+    site arrays and temperatures; only the pass count differs (by the repeats)."""
+    from mdrflash import paper
+    Z = np.concatenate([paper.profiles(-1.0, 2), paper.profiles(0.7, 2)])
+    kw = dict(vbar=1.0, Fbar=5.0, isothermal=False, scheme="continuum")
+    compiled = m.slide(Z, paper.DX, paper.material(), **kw)
+    monkeypatch.setattr(KC, "STORE_NEAR", store_near)
+    monkeypatch.setattr(KC, "solve_force_thermal", KC.solve_force_thermal.py_func)
+    monkeypatch.setattr(KC, "solve_force_thermal_batch", KC.solve_force_thermal_batch.py_func)
+    python = m.slide(Z, paper.DX, paper.material(), **kw)
+    extra = []
+    for a, b in zip(compiled, python):
+        assert a.converged and b.converged
+        assert (a.mu, a.indentation, a.dT_flash, a.normal_force) == \
+            (b.mu, b.indentation, b.dT_flash, b.normal_force)
+        for name in ("w", "f", "p", "T", "contact", "contact_part", "contact_measure"):
+            assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+        extra.append(b.iterations - a.iterations)
+    if store_near == 0.0:
+        assert all(e in (0, 1) for e in extra) and sum(extra) >= 3  # a repeat per solve
+    else:
+        assert all(e in (0, -1) for e in extra)  # no repeats at all

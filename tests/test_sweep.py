@@ -305,17 +305,18 @@ def test_common_random_numbers_across_hurst():
 
 def test_nonconverged_solves_are_recorded_not_dropped(monkeypatch):
     """A failed solve (here forced by wrapping the solver) stays in the dataset, flagged."""
-    real = mdrflash.solver.slide
+    real = mdrflash.solver.slide_observables
 
-    def slide_failing_row1(*args, **kw):
-        rows = real(*args, **kw)
-        rows[1] = dataclasses.replace(rows[1], converged=False,
-                                      status=Status.INCONSISTENT_CONTACT, status_site=3,
-                                      mu=float("nan"), dT_flash=float("nan"),
-                                      dT_mean=float("nan"))
-        return rows
+    def failing_row1(*args, **kw):
+        obs = {k: v.copy() for k, v in real(*args, **kw).items()}
+        obs["converged"][1] = False
+        obs["status"][1] = Status.INCONSISTENT_CONTACT
+        obs["status_site"][1] = 3
+        for name in ("mu", "dT_flash", "dT_mean"):
+            obs[name][1] = float("nan")
+        return obs
 
-    monkeypatch.setattr(mdrflash.solver, "slide", slide_failing_row1)
+    monkeypatch.setattr(mdrflash.solver, "slide_observables", failing_row1)
     c = small(surface__hurst=[1.5], axes__vbar=[0.3], axes__Fbar=[5.0], surface__realisations=3)
     ds = sw.run_sweep(c, progress=False)
     assert ds["mu"].shape == (1, 1, 1, 3)

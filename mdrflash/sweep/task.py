@@ -23,7 +23,8 @@ from ..status import Status
 from .config import _integer
 
 # name -> (dtype, units, long_name); the order is the dataset's variable order. Every name
-# is the attribute of :class:`mdrflash.SlideResult` it is read from.
+# is the attribute of :class:`mdrflash.SlideResult` (an entry of
+# :func:`mdrflash.solver.slide_observables`) it is read from.
 VARIABLES = {
     "mu": ("f8", "1", "friction coefficient F_x/F_N (Eq. 21)"),
     "contact_fraction": ("f8", "1", "relative number of contacts N_c/N (Eq. 22)"),
@@ -146,24 +147,23 @@ def solve_chunk(params, r0, r1):
               conductance=params.get("conductance", "winkler"), strict=False)
     errors = []
     try:
-        rows = solver.slide(Z, params["dx"], mat, **kw)
+        table = solver.slide_observables(Z, params["dx"], mat, **kw)
+        out = {name: np.asarray(table[name], dtype=dtype)
+               for name, (dtype, _, _) in VARIABLES.items()}
     except ArithmeticError:
         # a solver error in one row must not lose the others: redo the chunk row by row
         # (rows are solved independently, so the numbers are the same) and record a row
         # that raises as failed, status Status.EXCEPTION
-        rows = []
+        out = {name: np.full(r1 - r0, _RAISED.get(name, FILL[dtype]), dtype=dtype)
+               for name, (dtype, _, _) in VARIABLES.items()}
         for i in range(r1 - r0):
             try:
-                rows.append(solver.slide(Z[i], params["dx"], mat, **kw))
+                row = solver.slide_observables(Z[i], params["dx"], mat, **kw)
             except ArithmeticError as exc:
-                rows.append(None)
                 errors.append([r0 + i, f"{type(exc).__name__}: {exc}"])
-    out = {}
-    for name, (dtype, _, _) in VARIABLES.items():
-        vals = [_RAISED.get(name, FILL[dtype]) if r is None else getattr(r, name) for r in rows]
-        if dtype == "f8":
-            vals = [np.nan if v is None else v for v in vals]
-        out[name] = np.asarray(vals, dtype=dtype)
+                continue
+            for name, (dtype, _, _) in VARIABLES.items():
+                out[name][i] = row[name][0]
     out["errors"] = errors
     out["seconds"] = time.perf_counter() - t
     out["cpu_seconds"] = time.process_time() - c
