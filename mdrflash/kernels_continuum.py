@@ -1335,7 +1335,8 @@ def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau
     """Site arrays and scalar observables of a continuum state, in one pass.
 
     Fills ``tau`` (``τ0 φ(θ)``, or ``τ0`` where ``theta`` is empty), the site power
-    ``p = pscale P`` [W] (``pscale = k/dt``) and, if ``temps``, ``T = T0 + p/C_i``
+    ``p = pscale P`` [W] (``pscale = k/dt``; ``p`` may be ``P`` itself, scaled in place)
+    and, if ``temps``, ``T = T0 + p/C_i``
     (``inv_C`` = 1/C [1/(W/K)], one value or one per site) — or ``T = θ T0`` for a thermal
     state, whose ``residual = max_i |θ_i T0 - T0 - p_i/C_i|/T0`` is recomputed here. Returns
     ``(n_contact, contact_length [m], rms_slope, contact_slope, dT_mean, dT_flash,

@@ -782,7 +782,9 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
     Tau = np.empty((nr, n))
-    Pw = np.empty((nr, n))
+    # the compiled batches scale each row's P to its power p in place (the summary reads
+    # P[i] before it writes p[i]): one site array less to allocate
+    Pw = Po if FN is not None and not ctx.peclet else np.empty((nr, n))
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
     if FN is not None and not ctx.thermal and not ctx.peclet:
