@@ -1261,7 +1261,7 @@ def solve_force_thermal_batch(Z, slopes, ms, k, t0, vl, K0, paper, FN, rtol_star
         out[r, 5] = st
         bad[r] = b
         _summary_row(summ[r], z, dx, C[r], Lo[r], P, th, tau0, vl, pscale, inv_C, T0, True,
-                     Tau[r], Pw[r], Tt[r])
+                     Tau[r], Pw[r], Tt[r], So[r])
 
 
 @njit(cache=True, nogil=True)
@@ -1300,27 +1300,28 @@ def solve_force_batch_summary(Z, slopes, ms, t, k, paper, FN, rtol, maxit, W, Fo
         _solve_row(Z[r], slopes[r], ms[r], t, k, paper, FN[r], rtol, maxit, W[r], Fo[r], C[r],
                    Lo[r], Po[r], So[r], out[r])
         _summary_row(summ[r], Z[r], dx, C[r], Lo[r], Po[r], th0, tau0, vl, pscale, inv_C, T0,
-                     temps, Tau[r], Pw[r], Tt[r])
+                     temps, Tau[r], Pw[r], Tt[r], So[r])
 
 
 @njit(cache=True, nogil=True)
 def state_summary_batch(Z, dx, C, Lo, Po, Theta, tau0, vl, pscale, inv_C, T0, temps, Tau, Pw,
-                        Tt, out):
+                        Tt, out, So):
     """:func:`state_summary` for every row; ``Theta``/``Tt`` may have zero columns;
     ``inv_C[r]`` is row r's ``inv_C`` (one value or one per site).
     ``out[r] = (n_contact, contact_length, rms_slope, contact_slope, dT_mean, dT_flash,
     residual)``."""
     for r in range(Z.shape[0]):
         _summary_row(out[r], Z[r], dx, C[r], Lo[r], Po[r], Theta[r], tau0, vl, pscale,
-                     inv_C[r], T0, temps, Tau[r], Pw[r], Tt[r])
+                     inv_C[r], T0, temps, Tau[r], Pw[r], Tt[r], So[r])
 
 
 @njit(cache=True, nogil=True)
-def _summary_row(row, z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau, p, T):
+def _summary_row(row, z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau, p, T,
+                 S):
     """:func:`state_summary` of one row stored as ``row = (n_contact, contact_length,
     rms_slope, contact_slope, dT_mean, dT_flash, residual)``."""
     nc, lc, rms, cs, dTm, dTf, res = state_summary(z, dx, c, L, P, theta, tau0, vl, pscale,
-                                                   inv_C, T0, temps, tau, p, T)
+                                                   inv_C, T0, temps, tau, p, T, S)
     row[0] = nc
     row[1] = lc
     row[2] = rms
@@ -1331,14 +1332,15 @@ def _summary_row(row, z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps,
 
 
 @njit(cache=True, nogil=True)
-def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau, p, T):
+def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau, p, T, S):
     """Site arrays and scalar observables of a continuum state, in one pass.
 
     Fills ``tau`` (``τ0 φ(θ)``, or ``τ0`` where ``theta`` is empty), the site power
     ``p = pscale P`` [W] (``pscale = k/dt``; ``p`` may be ``P`` itself, scaled in place)
     and, if ``temps``, ``T = T0 + p/C_i``
     (``inv_C`` = 1/C [1/(W/K)], one value or one per site) — or ``T = θ T0`` for a thermal
-    state, whose ``residual = max_i |θ_i T0 - T0 - p_i/C_i|/T0`` is recomputed here. Returns
+    state, whose ``residual = max_i |θ_i T0 - T0 - p_i/C_i|/T0`` is recomputed here; turns the
+    contact measures ``L`` and parts ``S`` from units of dx into metres (in place). Returns
     ``(n_contact, contact_length [m], rms_slope, contact_slope, dT_mean, dT_flash,
     residual)``; the contact slope is the RMS slope weighted by each segment's contact
     measure (NaN without contact).
@@ -1363,6 +1365,9 @@ def state_summary(z, dx, c, L, P, theta, tau0, vl, pscale, inv_C, T0, temps, tau
         lsum += L[i]
         g2c += L[i] * dz * dz
         g2 += dz * dz
+        L[i] = L[i] * dx
+        S[i, 0] = S[i, 0] * dx
+        S[i, 1] = S[i, 1] * dx
         pi = pscale * P[i]
         p[i] = pi
         if temps:

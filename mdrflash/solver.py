@@ -728,30 +728,28 @@ def _finish(ctx, rows, FN, z0, obs, table, arrays):
     if table:
         return obs
     temps = ctx.material.lambda_star is not None
+    col = {name: v.tolist() for name, v in obs.items()}  # Python scalars, value for value
+    z0 = z0.tolist()
+    same = dict(vbar=ctx.vbar, velocity=ctx.v0, dx=ctx.dx, isothermal=not ctx.thermal,
+                power=ctx.power, scheme=ctx.scheme, material=ctx.material,
+                conductance=ctx.conductance)
     results = []
     for r in range(rows.shape[0]):
-        fr = None if FN is None else float(obs["force_residual"][r])
+        fr = None if FN is None else col["force_residual"][r]
         results.append(SlideResult(
-            mu=float(obs["mu"][r]), normal_force=float(obs["normal_force"][r]),
-            tangential_force=float(obs["tangential_force"][r]),
-            indentation=float(obs["indentation"][r]), n_contact=int(obs["n_contact"][r]),
-            contact_fraction=float(obs["contact_fraction"][r]),
-            contact_length=float(obs["contact_length"][r]),
-            contact_slope=float(obs["contact_slope"][r]),
-            rms_slope=float(obs["rms_slope"][r]), vbar=ctx.vbar, Fbar=float(obs["Fbar"][r]),
-            force_residual=fr, n_clipped=int(obs["n_clipped"][r]),
-            converged=bool(obs["converged"][r]), status=Status(int(obs["status"][r])),
-            iterations=int(obs["iterations"][r]), velocity=ctx.v0, dx=ctx.dx,
-            isothermal=not ctx.thermal, power=ctx.power,
-            dT_mean=float(obs["dT_mean"][r]) if temps else None,
-            dT_flash=float(obs["dT_flash"][r]) if temps else None,
-            residual=float(obs["residual"][r]) if temps and ctx.thermal else None,
-            energy_residual=float(obs["energy_residual"][r]),
-            status_site=int(obs["status_site"][r]),
-            released_power=float(obs["released_power"][r]), scheme=ctx.scheme,
-            profile=rows[r], material=ctx.material,
-            inputs=_inputs(ctx, None if FN is None else FN[r], z0[r]),
-            conductance=ctx.conductance, **arrays(r)))
+            mu=col["mu"][r], normal_force=col["normal_force"][r],
+            tangential_force=col["tangential_force"][r], indentation=col["indentation"][r],
+            n_contact=col["n_contact"][r], contact_fraction=col["contact_fraction"][r],
+            contact_length=col["contact_length"][r], contact_slope=col["contact_slope"][r],
+            rms_slope=col["rms_slope"][r], Fbar=col["Fbar"][r], force_residual=fr,
+            n_clipped=col["n_clipped"][r], converged=col["converged"][r],
+            status=Status(col["status"][r]), iterations=col["iterations"][r],
+            dT_mean=col["dT_mean"][r] if temps else None,
+            dT_flash=col["dT_flash"][r] if temps else None,
+            residual=col["residual"][r] if temps and ctx.thermal else None,
+            energy_residual=col["energy_residual"][r], status_site=col["status_site"][r],
+            released_power=col["released_power"][r], profile=rows[r],
+            inputs=_inputs(ctx, None if FN is None else FN[r], z0[r]), **same, **arrays(r)))
     return results
 
 
@@ -843,15 +841,12 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                     Inv[r] = 1.0 / ctx.site_conductance(g)
         if not coupled_batch:  # (the coupled batch made its rows' summaries)
             KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,
-                                   mat.T0, temps, Tau, Pw, Tt, summ)
+                                   mat.T0, temps, Tau, Pw, Tt, summ, So)
         if ctx.peclet and not ctx.thermal:
-            _peclet_isothermal(ctx, Pw, C, So * ctx.dx, Tt, summ, Inv, (4, 5), G)
+            _peclet_isothermal(ctx, Pw, C, So, Tt, summ, Inv, (4, 5), G)  # So in m now
     obs = _observables(ctx, h, FN, out[:, 0], out[:, 1], out[:, 2], out[:, 4], out[:, 5], bad,
                        Pw.sum(axis=1), summ[:, 0], summ[:, 1], summ[:, 2], summ[:, 3],
                        summ[:, 4], summ[:, 5], summ[:, 6], pscale * out[:, 3], np.zeros(nr), n)
-    if not table:
-        So *= ctx.dx
-        Lo *= ctx.dx
 
     def arrays(r):
         return dict(w=W[r], f=Fo[r], contact=C[r], p=Pw[r], tau=Tau[r],
