@@ -3,7 +3,8 @@
 Tiers: exact full contact (identical to the paper scheme there), invariants that hold in
 every state (continuity and monotonicity of Σf(z0), the energy identities, refinement
 invariance of the isothermal state, every site equation of a coupled state), the compiled
-kernels against the plain-Python twin :mod:`mdrflash.reference_continuum`, and bad input.
+kernels against the plain-Python twin :mod:`mdrflash.reference_continuum`, bad input, the
+thermal search's trial passes, and :func:`mdrflash.solver.slide_observables` (both schemes).
 """
 
 
@@ -597,3 +598,64 @@ def test_which_passes_store_changes_nothing_but_the_pass_count(monkeypatch, stor
         assert all(e in (0, 1) for e in extra) and sum(extra) >= 3  # a repeat per solve
     else:
         assert all(e in (0, -1) for e in extra)  # no repeats at all
+
+
+# --------------------------------------------------------------------------------------
+# slide_observables: the scalar observables of many rows as arrays (what a sweep stores),
+# for both schemes (here, where the continuum kernels are compiled: pytest-xdist runs a file
+# on one worker, and a second worker compiling them too costs the suite ~100 s)
+# --------------------------------------------------------------------------------------
+
+OBSERVABLES = ("mu", "normal_force", "tangential_force", "indentation", "n_contact",
+               "contact_fraction", "contact_length", "contact_slope", "rms_slope", "Fbar",
+               "force_residual", "n_clipped", "converged", "status", "status_site",
+               "iterations", "dT_mean", "dT_flash", "residual", "energy_residual",
+               "released_power")
+
+
+def _same_as_results(obs, results):
+    assert sorted(obs) == sorted(OBSERVABLES)
+    for name in OBSERVABLES:
+        got = obs[name]
+        assert got.shape == (len(results),), name
+        want = np.array([np.nan if getattr(r, name) is None else getattr(r, name)
+                         for r in results], dtype=got.dtype)
+        assert np.array_equal(got, want, equal_nan=True), name
+
+
+@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+@pytest.mark.parametrize("case", ["iso", "iso_no_lambda", "coupled", "peclet", "indentation"])
+def test_slide_observables_are_the_results_attributes(scheme, case):
+    """slide_observables gives every scalar of slide's results bit for bit (NaN where the
+    result holds None), for force and displacement control, isothermal and coupled, the
+    Péclet-aware conductance, and a material without λ*."""
+    Z = m.self_affine_profiles(1024, DX, H_RMS, 0.7, 4, seed=11)
+    mt = m.Material(1e6, 1e4, lambda_star=None if case == "iso_no_lambda" else 1e-6,
+                    diffusivity=1e-7)
+    kw = dict(vbar=3.0, scheme=scheme, strict=False)
+    if case == "indentation":
+        kw.update(indentation=-float(Z.max()) + 2 * H_RMS, isothermal=False)
+    else:
+        kw.update(Fbar=5.0, isothermal=case in ("iso", "iso_no_lambda"),
+                  conductance="peclet" if case == "peclet" else "winkler")
+    _same_as_results(m.solver.slide_observables(Z, DX, mt, **kw), m.slide(Z, DX, mt, **kw))
+    one = m.solver.slide_observables(Z[2], DX, mt, **kw)  # a 1-D profile is one row
+    _same_as_results(one, [m.slide(Z[2], DX, mt, **kw)])
+
+
+def test_slide_observables_of_failed_solves():
+    """A failed solve: NaN observables and its status in the table (strict=False), the same
+    ConvergenceError as slide (strict=True)."""
+    z = profile(512, 0.7)
+    mt = m.Material(1e6, 1e4, lambda_star=1e-12, activation=0.0)  # no positive temperature
+    FN = 50.0 * analytic.full_contact_min_force(z, mt.stiffness(DX), 0.02)
+    kw = dict(vbar=0.02, normal_force=FN, isothermal=False)
+    Z = np.stack([z, profile(512, 2.0)])
+    obs = m.solver.slide_observables(Z, DX, mt, strict=False, **kw)
+    _same_as_results(obs, m.slide(Z, DX, mt, strict=False, **kw))
+    assert not obs["converged"][0] and np.isnan(obs["mu"][0]) and np.isnan(obs["dT_flash"][0])
+    with pytest.raises(m.ConvergenceError) as a:
+        m.slide(Z, DX, mt, **kw)
+    with pytest.raises(m.ConvergenceError) as b:
+        m.solver.slide_observables(Z, DX, mt, **kw)
+    assert str(a.value) == str(b.value)
