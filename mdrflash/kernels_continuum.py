@@ -243,6 +243,20 @@ def _segment_called(da, di, Dl, t, x, E, wa, sa, inc):
     return _segment(da, di, Dl, t, x, E, wa, sa, inc)
 
 
+
+@njit(cache=True, nogil=True, inline="always")
+def _store_free(i, w, f, c, L, P, S, wb, ef):
+    """Store site ``i`` of a pass as free over its whole segment: deflection ``wb``, no
+    force or contact, power ``ef`` (the scaled elastic power released)."""
+    w[i] = wb
+    f[i] = 0.0
+    c[i] = False
+    L[i] = 0.0
+    P[i] = ef
+    S[i, 0] = np.nan
+    S[i, 1] = np.nan
+
+
 @njit(cache=True, nogil=True)
 def ring_pass(z, slope, z0, m, t, k, w, f, c, L, P, S, paper):
     """One exact steady pass at fixed ``z0`` and uniform ``t = τ/dt``, storing the state.
@@ -259,13 +273,7 @@ def ring_pass(z, slope, z0, m, t, k, w, f, c, L, P, S, paper):
     dm = z[m] + z0
     if dm <= 0.0:
         for i in range(n):
-            w[i] = 0.0
-            f[i] = 0.0
-            c[i] = False
-            L[i] = 0.0
-            P[i] = 0.0
-            S[i, 0] = np.nan
-            S[i, 1] = np.nan
+            _store_free(i, w, f, c, L, P, S, 0.0, 0.0)
         return 0.0, 0.0, 0.0, 0.0, 0
     x = 1.0 / t
     E = math.exp(-x)
@@ -312,13 +320,7 @@ def ring_pass(z, slope, z0, m, t, k, w, f, c, L, P, S, paper):
                     if wf < TINY:
                         wf = 0.0
                         sa = 0.0
-                    w[i] = wf
-                    f[i] = 0.0
-                    c[i] = False
-                    L[i] = 0.0
-                    P[i] = ef
-                    S[i, 0] = np.nan
-                    S[i, 1] = np.nan
+                    _store_free(i, w, f, c, L, P, S, wf, ef)
                     wa = wf
                     da = di
                     continue
@@ -769,14 +771,8 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
     if dm <= 0.0:
         for i in range(n):
             if store:
-                w[i] = 0.0
+                _store_free(i, w, f, c, L, P, S, 0.0, 0.0)
                 s[i] = 0.0
-                f[i] = 0.0
-                c[i] = False
-                L[i] = 0.0
-                P[i] = 0.0
-                S[i, 0] = np.nan
-                S[i, 1] = np.nan
             if modes is None:
                 theta[i] = 1.0
             elif modes[i] == PIN_THETA:
@@ -842,14 +838,8 @@ def thermal_pass_pinned(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, 
                         wb = 0.0
                         sb = 0.0
                     if store:
-                        w[i] = wb
+                        _store_free(i, w, f, c, L, P, S, wb, ef)
                         s[i] = sb
-                        f[i] = 0.0
-                        c[i] = False
-                        L[i] = 0.0
-                        P[i] = ef
-                        S[i, 0] = np.nan
-                        S[i, 1] = np.nan
                     theta[i] = th
                     Etot += ef
                     wa = wb
