@@ -243,7 +243,6 @@ def _segment_called(da, di, Dl, t, x, E, wa, sa, inc):
     return _segment(da, di, Dl, t, x, E, wa, sa, inc)
 
 
-
 @njit(cache=True, nogil=True, inline="always")
 def _store_free(i, w, f, c, L, P, S, wb, ef):
     """Store site ``i`` of a pass as free over its whole segment: deflection ``wb``, no
@@ -1055,6 +1054,14 @@ def _fold_search(z, slope, m, k, t0, vl, K0, Kc, paper, FN, tol, lo, Flo, lo_the
     return False, lo, Flo, 0.0, 0.0, passes, first
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _trial_stored(z, slope, z0, m, k, t0, vl, K0, Kc, paper, warm, theta, w, s, f, c, L, P, S):
+    """The state of a trial pass (:func:`thermal_sums` from the warm start ``warm``) stored:
+    the pass repeated from that warm start by :func:`thermal_pass`, bit for bit the same."""
+    theta[:] = warm
+    return thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta, w, s, f, c, L, P, S)
+
+
 @njit(cache=True, nogil=True)
 def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rtol, maxit,
                         theta, w, s, f, c, L, P, S):
@@ -1108,9 +1115,9 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
         if st == 0:
             if abs(F - FN) <= tol:
                 if not stored:
-                    theta[:] = warm
-                    F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
-                                                          paper, theta, w, s, f, c, L, P, S)
+                    F, dF, Fx, Et, st, bad = _trial_stored(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                           paper, warm, theta, w, s, f, c, L,
+                                                           P, S)
                     passes += 1
                 return z0, F, Fx, Et, passes, ST_OK, bad
             if F < FN:
@@ -1127,9 +1134,9 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
             # no admissible temperature at this indentation: an upper bound of the search
             if z0 <= lo:
                 if not stored:
-                    theta[:] = warm
-                    F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc,
-                                                          paper, theta, w, s, f, c, L, P, S)
+                    F, dF, Fx, Et, st, bad = _trial_stored(z, slope, z0, m, k, t0, vl, K0, Kc,
+                                                           paper, warm, theta, w, s, f, c, L,
+                                                           P, S)
                     passes += 1
                 return z0, F, Fx, Et, passes, st, bad
             hi = z0
@@ -1204,9 +1211,8 @@ def solve_force_thermal(z, slope, m, k, t0, vl, K0, Kc, paper, FN, z0_start, rto
                                                   theta, w, s, f, c, L, P, S)
         passes += 1
     if not stored:
-        theta[:] = warm
-        F, dF, Fx, Et, st, bad = thermal_pass(z, slope, z0, m, k, t0, vl, K0, Kc, paper, theta,
-                                              w, s, f, c, L, P, S)
+        F, dF, Fx, Et, st, bad = _trial_stored(z, slope, z0, m, k, t0, vl, K0, Kc, paper, warm,
+                                               theta, w, s, f, c, L, P, S)
         passes += 1
     return z0, F, Fx, Et, passes, ST_MAXIT if st == 0 else st, bad
 

@@ -361,8 +361,6 @@ def slide_observables(profile, dx, material, **kwargs):
     where that is None (no λ*, no thermal solve, displacement control). ``strict`` as in
     :func:`slide`.
     """
-    if "_table" in kwargs:
-        raise TypeError("slide_observables() got an unexpected keyword argument '_table'")
     return slide(profile, dx, material, _table=True, **kwargs)
 
 
@@ -704,11 +702,12 @@ def _observables(ctx, h, FN, z0, F, Fx, passes, st, bad, ptot, nc, contact_lengt
                                f"{Status(int(st[r])).describe(int(site[r]))}; force residual "
                                f"{fr}, {int(passes[r])} passes")
     nan = np.full(nr, np.nan)
+    n_contact = nc.astype(np.int64)
     out = dict(
         mu=np.where(failed, np.nan, mu), normal_force=np.asarray(F, dtype=float),
         tangential_force=np.where(failed, np.nan, Fx),
         indentation=np.where(failed, np.nan, z0),
-        n_contact=nc.astype(np.int64), contact_fraction=nc.astype(np.int64) / n,
+        n_contact=n_contact, contact_fraction=n_contact / n,
         contact_length=np.asarray(contact_length, dtype=float),
         contact_slope=np.where(failed, np.nan, cs), rms_slope=np.asarray(rms, dtype=float),
         Fbar=Fbar, force_residual=force_res, n_clipped=np.asarray(ncl).astype(np.int64),
