@@ -9,7 +9,9 @@ Targets at default settings (issue 4):
 * each case in at most 60 s on a 2-core machine;
 * one real chain contact's FEM (``bc="radial-flux"``, its MDR flux) at Pe <= 10 on the default
   mesh in at most 30 s (issue 13), printed with its ratio to the Pe = 0 axisymmetric solve
-  of the same contact, measured in the same run; and, informative, the whole
+  of the same contact, measured in the same run; the same for the solve of its maximum on the
+  3D mesh graded towards the moving peak (``chain.peak_fem``, with its FEM max / semi-analytic
+  peak); and, informative, the whole
   ``state_crosscheck`` of that contact (the Péclet-aware re-solve, the FEM of both chains' own
   heat and their same-mesh rest solves). The Péclet-aware chain's own cost against the
   Winkler chain is ``benchmarks/bench_peclet.py``.
@@ -96,6 +98,7 @@ def run_contact() -> dict:
     """One chain contact (paper set-up, H = 0.7, n = 1024, hottest contact) at Pe = 0 and Pe <= 10."""
     import mdrflash
     from fem_reference import chain
+    from mdrflash import conduction
     from mdrflash.conduction import chain_contacts
 
     mat = mdrflash.Material(1e6, 1e4, lambda_star=1e-6)
@@ -120,6 +123,19 @@ def run_contact() -> dict:
                      "ratio": seconds / baseline, "passed": passed})
         print(f"contact ({contact.sites.size} sites) Pe={pe:<4g} {r.method:12s} dofs={r.dofs:7d} t={seconds:6.2f}s "
               f"= {seconds / baseline:6.1f} x baseline {'PASS' if passed else 'FAIL'}", flush=True)
+        # the maximum's solve: a 3D mesh graded towards the circle of the moving peak (chain.peak_fem)
+        solve.clear_cache()
+        t0 = time.perf_counter()
+        rp, radius = chain.peak_fem(contact, pe, mat.lambda_star)
+        seconds = time.perf_counter() - t0
+        peak = conduction.moving_disk_peak(contact.heat, pe, mat.lambda_star)
+        passed = seconds <= CONTACT_TIME_LIMIT
+        ok &= passed
+        rows.append({"peclet": pe, "method": "3d peak-graded", "dofs": rp.dofs, "seconds": seconds,
+                     "ratio": seconds / baseline, "passed": passed, "fem_max_over_peak": rp.max_temperature / peak})
+        print(f"contact ({contact.sites.size} sites) Pe={pe:<4g} {'3d peak-grad':12s} dofs={rp.dofs:7d} t={seconds:6.2f}s "
+              f"= {seconds / baseline:6.1f} x baseline {'PASS' if passed else 'FAIL'} (FEM max / semi-analytic peak "
+              f"{rp.max_temperature / peak:.4f}, peak at r = {radius:.3f} a)", flush=True)
     # the whole cross-check of that contact (informative): the Péclet-aware re-solve, the FEM of both
     # chains' own heat and the same-mesh rest solves that correct them
     state = mdrflash.slide(z, 2e-6, mat, vbar=1.0, Fbar=5.0, isothermal=False)

@@ -15,7 +15,10 @@ Per contact, each ``{"mean_dT", "max_dT"}`` [K] of the disk:
 ``peclet_aware``
     The same for the Péclet-aware chain, ``slide(..., conductance="peclet")`` solved from the
     state's own inputs with ``Material.diffusivity = κ`` (a real re-solve, self-consistent with
-    its contact extents), plus ``factor``, the re-solved ``peclet_factor`` of the contact
+    its contact extents); its ``max_dT`` is the chain's *peak*, the moving disk's maximum of the
+    re-solved contact's own heat (``Contact.moving_peak``: the peak factor in place of the mean
+    factor), with ``max_dT_mean_factor`` (the ``T3`` maximum of its site temperatures, one mean
+    factor per contact) and ``peak_factor`` beside it; plus ``factor``, the re-solved ``peclet_factor`` of the contact
     (continuum scheme: that of its fully touching segments, see :func:`_factor`),
     ``signed_factor``, the shape-aware factor of the contact's signed heat with every segment
     at that factor, and ``factor_rule``, ``"signed"`` or ``"abs(q1)"`` (where the paper power
@@ -43,6 +46,10 @@ also overlaps another contact of the state), ``"vanished"`` (none). The reported
 those of the overlapping contact with the largest overlap (``parts`` lists all of them, each
 with its centre, half-width, Pe, heat, factor and disk temperatures); with ``"merged"`` they
 belong to the merged contact's larger disk.
+
+The FEM maximum at Pe > 0 (``fem_corrected["max_dT"]``) comes from a 3D mesh graded towards
+the circle of the moving peak (:func:`peak_fem`); the rest-corrected maximum of the default
+mesh is kept as ``max_dT_rest_corrected``.
 
 Like with like: each chain entry also holds the FEM of that chain's *own* contact heat
 (``fem``; the numbers of the state's FEM when the heat is the same to 1e-9, as in an
@@ -83,6 +90,8 @@ __all__ = [
     "load_state",
     "parse_contacts",
     "contact_fem",
+    "peak_fem",
+    "PEAK_FEM",
     "match_contacts",
     "state_crosscheck",
     "peclet_factor_study",
@@ -149,6 +158,33 @@ def contact_fem(contact, peclet: float, conductivity: float, **options):
                       conductivity=conductivity, **options)
 
 
+#: the 3D mesh of the disk maximum at Pe > 0 (:func:`peak_fem`): graded towards the circle of the
+#: moving peak (``fem_reference.mesh.peak_offsets`` in both mesh directions), SuperLU. Measured on
+#: the hottest contact of the paper-scheme H = 0.7 state at Pe = 10 (its peak on a strong cusp of
+#: the moving field): FEM max / semi-analytic peak 0.946, 0.961, 0.972 at base cells 12, 16, 20
+#: (n_phi 15, 20, 25; order 1.2-1.5; Richardson from 16 and 20 with order 1.35: 1.004); the default
+#: ungraded mesh gives 0.77.
+PEAK_FEM = {"base_cells": 16, "n_phi": 20, "solver": "direct"}
+
+
+def peak_fem(contact, peclet: float, conductivity: float, **options):
+    """FEM of one contact's disk at ``Pe > 0`` on a 3D mesh graded towards its moving peak.
+
+    The radius of the peak is that of :func:`mdrflash.conduction.moving_disk_peak` of the
+    contact's heat (the semi-analytic surface field); the mesh puts the graded lines of
+    :func:`fem_reference.mesh.peak_offsets` around that circle and below the surface, so that the
+    nodal maximum on a cusp converges with order ~1.3 instead of ~0.5. Returns
+    ``(DiskResult, radius)``, the radius in units of ``a``.
+    """
+    from mdrflash import conduction
+
+    _, pos = conduction.moving_disk_peak(contact.heat, peclet, conductivity, return_position=True)
+    radius = float(min(1.0, math.hypot(*pos)))
+    opts = {**PEAK_FEM, **options}
+    return solve.disk("radial-flux", peclet=peclet, radial_flux=contact.heat, radius=contact.half_width,
+                      conductivity=conductivity, method="3d", peak=radius, **opts), radius
+
+
 def _fem_model(material) -> str:
     if material.partition == "parallel":
         return (f"two bodies, heat generated at the interface (interface_heat): elastomer "
@@ -190,6 +226,8 @@ class _FEM:
 
     def entry(self, contact, pe):
         """``(fem, fem_corrected, result)`` dicts of one contact's heat at ``pe`` (None beyond the FEM's range)."""
+        from mdrflash import conduction
+
         if pe > solve.PECLET_MAX:
             return None, None, None
         pe_eff = pe if pe >= PECLET_AT_REST else 0.0
@@ -208,7 +246,37 @@ class _FEM:
                          "max_dT": float(r.max_temperature * t3_max / r0.max_temperature),
                          "rest_mean_error": float(r0.mean_temperature / t3_mean - 1),
                          "rest_max_error": float(r0.max_temperature / t3_max - 1)}
+            corrected["max_mesh"] = "same mesh, corrected at rest"
+            if pe_eff <= conduction.PEAK_PECLET_MAX and not contact.full_ring:
+                # the maximum at Pe > 0 sits on a cusp of the moving field (or at the rim), where the
+                # nodal value converges like h^(1/2) on the ungraded mesh; its error there is about
+                # the same in K at rest and in motion (the cusp belongs to the static part), not in
+                # proportion, so the rest correction of the maximum fails (measured: 0.70 of the
+                # peak at Pe = 10, paper H = 0.7): the maximum comes from a 3D mesh graded towards
+                # the circle of the moving peak instead
+                rp, radius = self.solve_peak(contact, pe_eff)
+                corrected.update(max_dT_rest_corrected=corrected["max_dT"], max_dT=float(rp.max_temperature),
+                                 max_mesh="graded towards the moving peak", peak_radius=radius,
+                                 peak_mesh_dofs=int(rp.dofs), peak_mesh_seconds=float(rp.seconds))
         return fem, corrected, r
+
+    def peak_options(self):
+        """Options of the peak-graded 3D solve: :data:`PEAK_FEM`, ``base_cells`` from the cross-check's options."""
+        opts = dict(PEAK_FEM)
+        if "base_cells" in self.options:
+            opts["base_cells"] = self.options["base_cells"]
+            opts["n_phi"] = max(4, int(math.ceil(PEAK_FEM["n_phi"] / PEAK_FEM["base_cells"] * opts["base_cells"])))
+        if "refine" in self.options:
+            opts["refine"] = self.options["refine"]
+        return opts
+
+    def solve_peak(self, contact, pe):
+        """The FEM at ``pe`` on a 3D mesh graded towards the radius of the moving peak (:func:`peak_fem`)."""
+        h = contact.heat
+        key = ("peak", h.edges.tobytes(), h.values.tobytes(), float(contact.half_width), float(pe))
+        if key not in self._cache:
+            self._cache[key] = peak_fem(contact, pe, self.lam, **self.peak_options())
+        return self._cache[key]
 
 
 def _overlap(a, b, length):
@@ -363,6 +431,15 @@ def _part(contact, res, v0, kappa):
         a0 = StepProfile(h.edges, np.abs(h.values)).moving_disk_mean(0.0, 1.0)
         signed = t0 * t1 > 0.0 and abs(t0) >= conduction.SIGNED_HEAT_MIN * a0
         out["factor_rule"] = "signed" if signed else "abs(q1)"
+    if getattr(res, "conductance", "winkler") == "peclet" and not contact.full_ring \
+            and pe <= conduction.PEAK_PECLET_MAX:
+        # the peak of the chain's own contact heat with its peak factor (docs/model/heat-3d.md
+        # "The peak of a contact"); the T3 maximum of the chain's site temperatures (one mean
+        # factor per contact) is kept beside it
+        out["max_dT_mean_factor"] = out["max_dT"]
+        out["max_dT"] = float(contact.moving_peak(v0, kappa, res.material))
+        rest = conduction.moving_disk_peak(h, 0.0)
+        out["peak_factor"] = float(rest / conduction.moving_disk_peak(h, pe)) if rest > 0 else float("nan")
     return out
 
 
@@ -397,7 +474,8 @@ def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat
         entry["status"] = res.status.label  # a usable jump state (or the state's own status)
     if getattr(res, "conductance", "winkler") == "peclet":
         entry.update(factor=p["factor"], factor_spread=p["factor_spread"], signed_factor=p.get("signed_factor"),
-                     factor_rule=p.get("factor_rule"))
+                     factor_rule=p.get("factor_rule"), peak_factor=p.get("peak_factor"),
+                     max_dT_mean_factor=p.get("max_dT_mean_factor"))
     entry["heat_net_over_abs"] = p["heat_net_over_abs"]
     entry.update(centre=p["centre"], half_width=p["half_width"], peclet=p["peclet"], heat_flow=p["heat_flow"],
                  sites=p["sites"])
@@ -418,6 +496,9 @@ def _chain_entry(ct, ch, heat, match, fem_solver, state_fem, v0, kappa, own_heat
     if fem is None and p["peclet"] > solve.PECLET_MAX:
         entry["fem_skipped"] = f"Pe = {p['peclet']:.4g} exceeds the FEM's PECLET_MAX = {solve.PECLET_MAX:g}"
     entry["fem_over_chain"] = _ratios(fem, corrected, p["mean_dT"], p["max_dT"])
+    if entry["fem_over_chain"] is not None and p.get("max_dT_mean_factor"):
+        ref = corrected if corrected is not None else fem
+        entry["fem_over_chain"]["max_mean_factor"] = ref["max_dT"] / p["max_dT_mean_factor"]
     return entry
 
 
@@ -521,6 +602,9 @@ def state_crosscheck(state, diffusivity: float, contacts: str = "hottest:3", vtu
                 "mean_dT": float(w["mean_dT"] / g), "max_dT": float(w["max_dT"] / g), "factor": g,
                 "method": "estimate, no re-solve: the state's T3 over the shape-aware factor of the state's own "
                           "heat, g = peclet_conductance_factor(Pe, profile=contact.heat)"}
+            if pe <= conduction.PEAK_PECLET_MAX and not ct.full_ring and w["max_dT"] > 0:
+                gp = float(conduction.peclet_peak_factor(pe, ct.heat)) if pe > 0 else 1.0
+                row["peclet_fixed_heat"].update(max_dT_peak=float(w["max_dT"] / gp), peak_factor=gp)
             row["factors"] = {"shape_aware_mean": g,
                               "uniform_flux_mean": float(conduction.peclet_conductance_factor(pe)),
                               "g_iso": float(conduction.disk_conductance_ratio(pe))}

@@ -96,6 +96,8 @@ ALIGN_RATIO = 2.0
 #: own corner cells are flat and the nodal value converges with order 1; graded, with order 2.
 PEAK_EXPONENT = 4.0
 PEAK_WIDTH = 0.3
+#: 3D meshes graded towards a peak circle: smallest ``mu`` step in units of ``h``
+PEAK_MIN_STEP_3D = 5e-3
 
 
 def resolution(base: int, refine: int) -> int:
@@ -201,7 +203,8 @@ def _merge_peak(nodes: np.ndarray, centre: float, offsets: np.ndarray, lo: float
     return np.unique(np.concatenate([nodes[keep], graded]))
 
 
-def disk_aligned_nu(n_nu: int, radii, grading: int = 0, peak: float | None = None) -> np.ndarray:
+def disk_aligned_nu(n_nu: int, radii, grading: int = 0, peak: float | None = None,
+                    peak_min_step: float = 0.0) -> np.ndarray:
     """``nu`` nodes over ``[0, pi/2]``: the uniform ones plus lines through given disk radii.
 
     A line ``nu = arcsin(rho)`` puts disk nodes at ``r = rho a``: a step edge of a
@@ -223,6 +226,10 @@ def disk_aligned_nu(n_nu: int, radii, grading: int = 0, peak: float | None = Non
         Extra lines on each side of each added line, ``>= 0``.
     peak : float, optional
         Radius in units of ``a`` in ``[0, 1]`` to grade towards (``None``: none).
+    peak_min_step : float
+        Drop the peak's graded offsets below this many ``h`` (3D meshes:
+        :data:`PEAK_MIN_STEP_3D`; their cells at the rim would otherwise be flat against the
+        azimuthal step).
 
     Returns
     -------
@@ -247,12 +254,15 @@ def disk_aligned_nu(n_nu: int, radii, grading: int = 0, peak: float | None = Non
     if peak is not None:
         if not (np.isfinite(peak) and 0.0 <= peak <= 1.0):
             raise ValueError(f"peak must be a radius in units of a in [0, 1], got {peak!r}")
-        nu = _merge_peak(nu, float(np.arcsin(peak)), peak_offsets(h), 0.0, 0.5 * np.pi, h)
+        offsets = peak_offsets(h)
+        offsets = offsets[(offsets == 0.0) | (offsets >= peak_min_step * h)]
+        nu = _merge_peak(nu, float(np.arcsin(peak)), offsets, 0.0, 0.5 * np.pi, h)
     return nu
 
 
 def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: float = 1.0,
-                  nu: np.ndarray | None = None, peak_width: float | None = None) -> MeridianGrid:
+                  nu: np.ndarray | None = None, peak_width: float | None = None,
+                  peak_min_step: float = 2e-4) -> MeridianGrid:
     """Graded oblate-spheroidal grid with ``n_nu`` cells over a quarter turn.
 
     Parameters
@@ -274,7 +284,11 @@ def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: 
         Grade the ``mu`` nodes algebraically from the surface (:func:`peak_offsets` with
         this width, in place of the nodes below it and of ``mu_first``): with a
         ``disk_aligned_nu(..., peak=...)`` grading this refines towards that point in
-        both directions. Steps below ``2e-4 h`` are merged into the first one.
+        both directions. Steps below ``peak_min_step h`` are merged into the first one.
+    peak_min_step : float
+        See ``peak_width`` (default ``2e-4``; the 3D mesh needs a larger one,
+        :data:`PEAK_MIN_STEP_3D`: its cells at the rim, where the map squares distances,
+        would otherwise be flat against their azimuthal step).
 
     Returns
     -------
@@ -308,7 +322,7 @@ def meridian_grid(n_nu: int, outer_radius: float, mu_c: float = MU_C, mu_first: 
         if not (np.isfinite(peak_width) and 0.0 < peak_width < 0.5 * mu_max):
             raise ValueError(f"peak_width must be in (0, {0.5 * mu_max:.3g}), got {peak_width!r}")
         graded = peak_offsets(h, peak_width)
-        graded = np.concatenate([[0.0], graded[graded > 2e-4 * h]])
+        graded = np.concatenate([[0.0], graded[graded > peak_min_step * h]])
         mu = np.concatenate([graded, mu[mu > peak_width + 0.5 * h]])
     if nu is None:
         nu = np.linspace(0.0, 0.5 * np.pi, n_nu + 1)
@@ -561,6 +575,7 @@ def half_space_mesh_3d(
     mu_c: float = MU_C,
     mu_first: float = 1.0,
     nu: np.ndarray | None = None,
+    peak_width: float | None = None,
 ) -> Mesh3D:
     """3D mesh of the half domain ``z < 0, y >= 0`` (mirror plane ``y = 0``).
 
@@ -579,12 +594,16 @@ def half_space_mesh_3d(
         First ``mu`` step in units of the angular step (boundary-layer subdivision below 1).
     nu : ndarray, optional
         Explicit ``nu`` nodes (:func:`disk_aligned_nu`); ``n_phi`` still defaults to ``2 n_nu``.
+    peak_width : float, optional
+        Grade the ``mu`` nodes towards the surface (:func:`meridian_grid`): with
+        ``disk_aligned_nu(..., peak=...)`` this refines towards the circle of that radius on
+        the disk, where a moving contact's maximum sits on a cusp.
 
     Returns
     -------
     Mesh3D
     """
-    grid = meridian_grid(n_nu, outer_radius, mu_c, mu_first, nu)
+    grid = meridian_grid(n_nu, outer_radius, mu_c, mu_first, nu, peak_width, PEAK_MIN_STEP_3D)
     if n_phi is None:
         n_phi = 2 * n_nu
     if n_phi < 2:

@@ -524,8 +524,6 @@ def _peak_radius(peak, method, aligned, radial_flux):
         if method != "axisymmetric" or not aligned or not callable(getattr(radial_flux, "peak_radius", None)):
             return None
         peak = radial_flux.peak_radius()
-    elif method != "axisymmetric":
-        raise ValueError("peak grading is for axisymmetric solves (peclet = 0); pass peak=None in 3D")
     if isinstance(peak, bool) or not isinstance(peak, (int, float, np.floating)) or not 0.0 <= float(peak) <= 1.0:
         raise ValueError(f"peak must be a radius in units of a in [0, 1], got {peak!r}")
     return float(peak)
@@ -599,10 +597,10 @@ def p1_gradients(mesh: skfem.Mesh, T: np.ndarray) -> np.ndarray:
 class _Operator3D:
     """Mesh, assembled matrix and reusable solvers of one 3D disk problem (cached)."""
 
-    def __init__(self, n_nu, outer_radius, n_phi, mu_c, mu_first, peclet, stabilization, nu=None):
+    def __init__(self, n_nu, outer_radius, n_phi, mu_c, mu_first, peclet, stabilization, nu=None, peak_width=None):
         timings = {}
         t0 = time.perf_counter()
-        self.m = _mesh_3d(n_nu, outer_radius, n_phi, mu_c, mu_first, nu)
+        self.m = _mesh_3d(n_nu, outer_radius, n_phi, mu_c, mu_first, nu, peak_width)
         mesh = self.m.mesh
         timings["mesh"] = time.perf_counter() - t0
         t0 = time.perf_counter()
@@ -648,10 +646,10 @@ class _Operator3D:
 
 
 @functools.lru_cache(maxsize=2)
-def _mesh_3d(n_nu, outer_radius, n_phi, mu_c, mu_first, nu):
+def _mesh_3d(n_nu, outer_radius, n_phi, mu_c, mu_first, nu, peak_width=None):
     """Cached 3D mesh (``nu`` a tuple or None); the operators of several Pe share it."""
     return fmesh.half_space_mesh_3d(n_nu, outer_radius, n_phi=n_phi, mu_c=mu_c, mu_first=mu_first,
-                                    nu=None if nu is None else np.asarray(nu))
+                                    nu=None if nu is None else np.asarray(nu), peak_width=peak_width)
 
 
 _OPERATORS: dict = {}
@@ -660,7 +658,8 @@ OPERATOR_CACHE_SIZE = 3
 
 
 def _operator_3d(*key) -> _Operator3D:
-    """Cached :class:`_Operator3D` for ``(n_nu, outer_radius, n_phi, mu_c, mu_first, peclet, stabilization, nu)``."""
+    """Cached :class:`_Operator3D` for ``(n_nu, outer_radius, n_phi, mu_c, mu_first, peclet, stabilization, nu,
+    peak_width)``."""
     if key in _OPERATORS:
         op = _OPERATORS.pop(key)
     else:
@@ -678,11 +677,12 @@ def clear_cache() -> None:
 
 
 def _three_d_disk(bc, peclet, n_nu, outer_radius, profile, stabilization, n_phi, solver, mu_c, mu_first=1.0,
-                  radial_flux=None, nu=None):
+                  radial_flux=None, nu=None, peak_width=None):
     """Scaled 3D half-domain solve (a = lambda = 1, Delta T = 1 or q = 1)."""
     timings = {}
     t0 = time.perf_counter()
-    key = (n_nu, outer_radius, n_phi, mu_c, mu_first, peclet, stabilization, None if nu is None else tuple(nu))
+    key = (n_nu, outer_radius, n_phi, mu_c, mu_first, peclet, stabilization, None if nu is None else tuple(nu),
+           peak_width)
     cached = key in _OPERATORS
     op = _operator_3d(*key)
     m, K, mesh = op.m, op.K, op.m.mesh
@@ -804,7 +804,8 @@ def disk(
         Linear solver: SuperLU, GMRES with an algebraic-multigrid
         preconditioner, or GMRES with an ILU preconditioner; ``"auto"`` uses
         SuperLU for axisymmetric problems and for 3D ones up to
-        ``DIRECT_MAX_DOFS`` unknowns, AMG above.
+        ``DIRECT_MAX_DOFS`` unknowns, AMG above (SuperLU for a 3D mesh graded towards a
+        ``peak``, whose cells AMG does not solve to its tolerance).
     base_cells : int, optional
         Cells over the quarter turn ``nu in [0, pi/2]`` at ``refine = 0``
         (default ``mesh.N_NU_2D`` or ``mesh.N_NU_3D``); coarse bases serve
@@ -840,8 +841,9 @@ def disk(
         the mesh is graded towards each cusp in both directions) and 0 in 3D
         (every extra line is a surface of revolution there).
     peak : float, "auto" or None
-        Axisymmetric solves only: the disk radius in units of ``a`` (in ``[0, 1]``) where the
-        surface temperature peaks, to grade the mesh towards it in both directions
+        The disk radius in units of ``a`` (in ``[0, 1]``) where the surface temperature peaks,
+        to grade the mesh towards it in both directions (3D: towards that circle, every graded
+        line a surface of revolution; ``"auto"`` is axisymmetric only)
         (:func:`fem_reference.mesh.peak_offsets`: the peak of a contact's ``T3`` sits on a
         cusp, where the aligned mesh alone gives the maximum to ~2 %); ``"auto"`` (default)
         takes ``radial_flux.peak_radius()`` for an aligned ``"radial-flux"`` solve whose flux
@@ -849,7 +851,9 @@ def disk(
         none otherwise; ``None``: no peak grading. At the rim (``peak = 1``) it matters as
         much: the conformal grid's corner cells there are flat, and the nodal value at the rim
         of a Neumann load converges only like ``h`` without it. With a peak grading the
-        default ``base_cells`` is ``PEAK_BASE_CELLS``.
+        default axisymmetric ``base_cells`` is ``PEAK_BASE_CELLS``. In 3D a moving contact's
+        maximum sits on a cusp of the moving field (:func:`fem_reference.chain.peak_fem` grades
+        towards the circle of the semi-analytic peak).
 
     Returns
     -------
@@ -886,7 +890,7 @@ def disk(
         align = method == "axisymmetric"
     aligned = bc == "radial-flux" and bool(align) and callable(getattr(radial_flux, "singular_radii", None))
     peak = _peak_radius(peak, method, aligned, radial_flux)
-    if base_cells is None and peak is not None:
+    if base_cells is None and peak is not None and method == "axisymmetric":
         base_cells = PEAK_BASE_CELLS
     refine, n_nu = _cells(refine, base_cells, three_d=method == "3d")
     a = _check_positive("radius", radius)
@@ -924,11 +928,14 @@ def disk(
             raise ValueError(f"align_grading must be an integer in [0, 16], got {align_grading!r}")
     if aligned or peak is not None:
         nu = fmesh.disk_aligned_nu(n_nu, radial_flux.singular_radii() if aligned else [],
-                                   int(align_grading) if aligned else 0, peak=peak)
+                                   int(align_grading) if aligned else 0, peak=peak,
+                                   peak_min_step=fmesh.PEAK_MIN_STEP_3D if method == "3d" else 0.0)
     if nu is not None and nu.size == n_nu + 1 and np.allclose(nu, np.linspace(0.0, 0.5 * np.pi, n_nu + 1)):
         nu = None
     if n_phi is None and method == "3d":
         n_phi = 2 * n_nu
+    if solver == "auto" and method == "3d" and peak is not None:
+        solver = "direct"  # the graded cells defeat AMG's tolerance (measured); SuperLU, up to ~40k nodes
 
     with single_threaded_blas():  # predictable run times on a shared 2-core machine
         if method == "axisymmetric":
@@ -936,7 +943,7 @@ def disk(
                                      None if peak is None else fmesh.PEAK_WIDTH)
         else:
             out = _three_d_disk(bc, pe, n_nu, outer_radius, profile, stabilization, n_phi, solver, mu_c,
-                                mu_first, radial_flux, nu)
+                                mu_first, radial_flux, nu, None if peak is None else fmesh.PEAK_WIDTH)
 
     heat_flow = out["heat_flow"] * a * lam * scale
     mean_t = out["mean_t"] * scale

@@ -184,6 +184,16 @@ def _cmd_slide(args):
         print(f"wrote {saved}", file=sys.stderr)
     dicts = [dict({k_: getattr(r, k_) for k_ in keys}, status=r.status.label,
                   status_message=r.status_message, provenance=prov) for r in rows]
+    if thermal_given and args.conductance == "peclet":
+        # the contacts' peak on the streaming half-space (docs/model/heat-3d.md "The peak of a contact")
+        from .conduction import flash_peak
+        for d, r in zip(dicts, rows):
+            d["dT_peak"] = None
+            if r.T is not None and np.any(r.contact):
+                try:
+                    d["dT_peak"] = flash_peak(r)
+                except ParameterError as exc:  # a contact beyond the peak's Pe range: say so, keep the state
+                    print(f"mdrflash: note: no dT_peak: {exc}", file=sys.stderr)
     if args.json:
         print(dumps(dicts if isinstance(res, list) else dicts[0]))
     else:

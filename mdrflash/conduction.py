@@ -39,6 +39,7 @@ Nomenclature
 ------------
 ``disk_conductance_ratio`` g_iso(Pe) = Q/(4 a λ ΔT) of the moving isothermal disk;
 ``peclet_conductance_factor`` the factor g of the Péclet-aware chain (§9);
+``moving_disk_peak``, ``peclet_peak_factor`` the peak of a contact's heat at Pe and by how much it falls;
 ``interface_conductivity`` the conductivity of the two-body law, series (Eq. 37) or parallel.
 """
 
@@ -66,6 +67,13 @@ __all__ = [
     "step_mean_temperature",
     "uniform_flux_mean_ratio",
     "peclet_conductance_factor",
+    "moving_disk_peak",
+    "peclet_peak_factor",
+    "flash_peak",
+    "disk_peak_response",
+    "punch_dynamic_temperature",
+    "build_peclet_peak_table",
+    "PEAK_PECLET_MAX",
     "JAEGER_CONSTANT",
     "PECLET_MAX",
     "FACTOR_NODES_PER_DECADE",
@@ -382,6 +390,28 @@ class Contact:
         """The Winkler temperatures mapped to the disk: ``{"mean_dT", "max_dT"}`` [K] of ``T3``."""
         return {"mean_dT": self.temperature.disk_mean(), "max_dT": self.temperature.disk_max()}
 
+    def moving_peak(self, velocity: float, diffusivity: float, material) -> float:
+        """Peak surface temperature rise [K] of the contact's heat on the half-space streaming at its Pe.
+
+        The disk's maximum at rest, ``max T3`` of ``q1/2``, over the material's contact
+        conductivity (:meth:`mdrflash.Material.contact_conductivity`) with the contact's peak
+        factor ``g_peak = peclet_peak_factor(Pe, heat)`` in place of the mean factor; for a
+        material with ``lambda_star`` only this is :func:`moving_disk_peak` at ``λ*`` exactly
+        (also where the heat's disk temperature at rest has no positive maximum and there is no
+        peak factor: then at the conductivity at rest for any law).
+        ``Pe = v0 a/(2κ)`` must be at most :data:`PEAK_PECLET_MAX`; a full-ring contact (no
+        disk) gets its chain maximum ``chain_max_dT``.
+        """
+        if self.full_ring:
+            return self.chain_max_dT
+        pe = self.peclet(velocity, diffusivity)
+        if moving_disk_peak(self.heat, 0.0) <= 0.0:
+            # heat whose disk temperature at rest has no positive maximum (mixed-sign heat of the
+            # paper power): no peak factor; the moving field's maximum at the conductivity at rest
+            return moving_disk_peak(self.heat, pe, material.contact_conductivity(1.0))
+        g = peclet_peak_factor(pe, self.heat) if pe > 0 else 1.0
+        return moving_disk_peak(self.heat, 0.0, material.contact_conductivity(g))
+
 
 @dataclass
 class ContactHeat:
@@ -509,6 +539,29 @@ def chain_contacts(state) -> ContactHeat:
                        heat_outside_contacts_fraction=float(frac),
                        scheme=getattr(state, "scheme", "paper"))
 
+
+def flash_peak(state, diffusivity=None) -> float:
+    """The state's peak temperature rise on the 3D half-space [K]: the largest :meth:`Contact.moving_peak`.
+
+    Every contact's heat (:func:`chain_contacts`) on the half-space streaming at its own
+    ``Pe = v0 a/(2κ)``, with the state's conductivity law and each contact's peak factor
+    (:doc:`/model/heat-3d` "The peak of a contact"). ``diffusivity`` [m²/s] defaults to the
+    state material's ``diffusivity`` (None there: the contacts at rest, Pe = 0, i.e. the
+    largest ``max T3`` of the Winkler picture). A contact with ``Pe > PEAK_PECLET_MAX``
+    raises :class:`ParameterError`.
+    """
+    kappa = diffusivity if diffusivity is not None else getattr(state.material, "diffusivity", None)
+    if kappa is not None and not (math.isfinite(float(kappa)) and float(kappa) > 0):
+        raise ParameterError(f"diffusivity must be a finite number > 0 [m^2/s], got {kappa!r}")
+    v0 = float(state.velocity)
+    peaks = []
+    for ct in chain_contacts(state).contacts:
+        if kappa is None:
+            peaks.append(ct.chain_max_dT if ct.full_ring else
+                         moving_disk_peak(ct.heat, 0.0, state.material.contact_conductivity(1.0)))
+        else:
+            peaks.append(ct.moving_peak(v0, float(kappa), state.material))
+    return float(max(peaks))
 
 # --------------------------------------------------------------------------------------------
 # moving half-space: mean disk temperature of an axisymmetric flux at any Pe
@@ -818,10 +871,11 @@ def peclet_conductance_factor(peclet, profile=None):
     shape-aware within 0.3 % at every Pe; the uniform-flux ratio within 2.6 % up to Pe = 0.1
     but -9..+13 % at Pe = 1 and up to +15 % at Pe = 3 (a contact whose heat sits near its centre
     has a smaller effective radius); the isothermal ``g_iso`` up to +16 % at Pe = 1 and +30 % at
-    Pe = 10. No single factor per contact reproduces the maximum: the 3D maximum (near the
-    trailing edge) falls much less than the mean, so ``T3max/g`` is up to 13 % low at Pe = 0.3,
+    Pe = 10. No single factor per contact reproduces the maximum: the 3D maximum (downstream of
+    the centre) falls much less than the mean, so ``T3max/g`` is up to 13 % low at Pe = 0.3,
     29 % at Pe = 1 and 61 % at Pe = 10 with the shape-aware factor (the isothermal factor, the
-    smallest, is still up to 14 %, 30 % and 53 % low).
+    smallest, is still up to 14 %, 30 % and 53 % low). The maximum has its own factor,
+    :func:`peclet_peak_factor` (:meth:`Contact.moving_peak`).
 
     Parameters
     ----------
@@ -940,6 +994,266 @@ def disk_mean_response(beta, peclet):
     static = np.arcsin(b) + b * np.sqrt(np.maximum(1.0 - b * b, 0.0))
     return static + d
 
+
+# --------------------------------------------------------------------------------------------
+# the moving disk's peak: the surface field of a contact's own heat at any Pe
+# --------------------------------------------------------------------------------------------
+# A step c_j of q1 at half-width b_j is the flux (c_j/π)/sqrt(b_j² - r²) on the disk ("flat
+# punch"); its surface temperature at the point (r, φ) of the half-space streaming at Pe along
+# +x (φ from the downstream direction) is (c_j/(2λ)) U(r/b_j, φ; Pe b_j/a): U = 1 on the punch
+# and (2/π) arcsin(b_j/r) outside at rest, plus a dynamic part V (kernels_peak.punch_dynamic,
+# real-space quadrature of the moving point source; its disk mean is checked against the exact
+# Fourier form). The punches of a contact are concentric, so V is tabulated once in polar
+# coordinates about the centre (:data:`PEAK_TABLE_FILE`, :func:`build_peclet_peak_table`) and a
+# contact's surface field is a sum over its steps; its maximum over the disk is the peak.
+
+#: the table of V(ρ, φ, P), shipped with the package (float32: its interpolation error is 1e-4)
+PEAK_TABLE_FILE = "data/peclet_peak_table.npz"
+#: Pe range of the peak (that of the FEM reference and of g_iso)
+PEAK_PECLET_MAX = 100.0
+#: grid of the peak table: ρ uniform on [0, PEAK_RHO_INNER] (PEAK_RHO_STEPS per unit), then
+#: logarithmic up to PEAK_RHO_OUTER (PEAK_RHO_PER_DECADE per decade); φ in [0, π] in
+#: PEAK_PHI_INTERVALS; ln P uniform over [PEAK_PE_MIN, PEAK_PECLET_MAX], PEAK_PE_PER_DECADE per decade
+PEAK_RHO_INNER = 2.0
+PEAK_RHO_STEPS = 128
+PEAK_RHO_OUTER = 1e3
+PEAK_RHO_PER_DECADE = 16
+PEAK_PHI_INTERVALS = 32
+#: extra ρ nodes at 1 ± PEAK_RIM_WIDTH 2^(-k/2), k < PEAK_RIM_NODES (down to 1e-4 from the rim)
+PEAK_RIM_WIDTH = 0.1
+PEAK_RIM_NODES = 21
+PEAK_PE_MIN = 1e-4
+PEAK_PE_PER_DECADE = 8
+#: quadrature of the table's kernel (kernels_peak): trapezoid points of the turn inside the
+#: punch, Gauss points of the directions outside it, graded σ panels (panels, ratio, order);
+#: 1e-6 of the static field against a 10x finer rule at Pe <= 100
+PEAK_QUADRATURE = {"n_theta": 192, "n_outside": 96, "sigma": (6, 0.25, 6)}
+#: the peak search: radii per disk radius and angles over [0, π] of the coarse grid (plus every
+#: step edge), then a local refinement
+PEAK_SAMPLES = (129, 33)
+
+
+def _peak_rho_nodes():
+    inner = np.linspace(0.0, PEAK_RHO_INNER, int(round(PEAK_RHO_INNER * PEAK_RHO_STEPS)) + 1)
+    # graded towards the rim from both sides (V ~ smooth + (1 - ρ)^(3/2) there)
+    rim = PEAK_RIM_WIDTH * 2.0 ** (-np.arange(PEAK_RIM_NODES) / 2.0)
+    inner = np.unique(np.concatenate([inner, 1.0 - rim, 1.0 + rim]))
+    n_out = int(round(math.log10(PEAK_RHO_OUTER / PEAK_RHO_INNER) * PEAK_RHO_PER_DECADE))
+    outer = PEAK_RHO_INNER * (PEAK_RHO_OUTER / PEAK_RHO_INNER) ** (np.arange(1, n_out + 1) / n_out)
+    return np.concatenate([inner, outer])
+
+
+def _peak_pe_nodes():
+    n = int(round(math.log10(PEAK_PECLET_MAX / PEAK_PE_MIN) * PEAK_PE_PER_DECADE))
+    return PEAK_PE_MIN * (PEAK_PECLET_MAX / PEAK_PE_MIN) ** (np.arange(n + 1) / n)
+
+
+def _peak_rules():
+    from . import kernels_peak as K
+
+    sg, sw = K.sigma_rule(*PEAK_QUADRATURE["sigma"])
+    pg, pw = np.polynomial.legendre.leggauss(PEAK_QUADRATURE["n_outside"])
+    return PEAK_QUADRATURE["n_theta"], sg, sw, pg, pw
+
+
+def punch_dynamic_temperature(xi, eta, peclet):
+    """Dynamic part ``V = U(Pe) - U(0)`` of the unit punch's surface temperature, computed directly.
+
+    The flux ``1/sqrt(1 - ρ²)`` on the unit disk (lengths in its radius) on the half-space
+    streaming at ``peclet`` along ``+x``; ``V`` at the surface points ``(xi, eta)`` in units of
+    ``c/(2λ)`` for the flux ``(c/π)/sqrt(b² - r²)`` (:mod:`mdrflash.kernels_peak`, the quadrature
+    :data:`PEAK_QUADRATURE`). About 0.05 ms a point; the peak functions read a table of it.
+
+    Parameters
+    ----------
+    xi, eta : array_like
+        Surface points (broadcast together).
+    peclet : float
+        ``P >= 0`` (the punch's own Péclet number, in units of its radius).
+
+    Returns
+    -------
+    ndarray
+    """
+    from . import kernels_peak as K
+
+    x, y = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(eta, dtype=float))
+    try:
+        pe = float(peclet)
+    except (TypeError, ValueError):
+        raise ParameterError(f"peclet must be a finite number >= 0, got {peclet!r}") from None
+    if not (math.isfinite(pe) and pe >= 0):
+        raise ParameterError(f"peclet must be a finite number >= 0, got {peclet!r}")
+    out = K.punch_dynamic_grid(np.ascontiguousarray(x.ravel()), np.ascontiguousarray(y.ravel()),
+                               np.array([pe]), *_peak_rules())
+    return out[0].reshape(x.shape)
+
+
+def build_peclet_peak_table(path=None):
+    """Compute the table ``V(ρ, φ, P)`` of :func:`punch_dynamic_temperature` (polar about the punch's centre).
+
+    Grid: :func:`_peak_rho_nodes` x ``PEAK_PHI_INTERVALS + 1`` angles x :func:`_peak_pe_nodes`.
+    Writes ``rho, phi_intervals, peclet, dynamic[P, ρ, φ]`` (float32) and a provenance record to
+    ``path`` (default: the package's :data:`PEAK_TABLE_FILE`); about a minute on 2 cores.
+    Returns the path.
+    """
+    import os
+    import time
+
+    from . import kernels_peak as K
+    from .io import dumps
+    from .provenance import provenance
+    t0 = time.perf_counter()
+    rho = _peak_rho_nodes()
+    phi = np.linspace(0.0, np.pi, PEAK_PHI_INTERVALS + 1)
+    pe = _peak_pe_nodes()
+    R, F = np.meshgrid(rho, phi, indexing="ij")
+    dyn = K.punch_dynamic_grid((R * np.cos(F)).ravel(), (R * np.sin(F)).ravel(), pe, *_peak_rules())
+    dyn = dyn.reshape(pe.size, rho.size, phi.size).astype(np.float32)
+    if path is None:
+        path = os.path.join(os.path.dirname(os.path.abspath(__file__)), PEAK_TABLE_FILE)
+    prov = provenance({"rho_inner": PEAK_RHO_INNER, "rho_steps": PEAK_RHO_STEPS, "rho_outer": PEAK_RHO_OUTER,
+                       "rim_width": PEAK_RIM_WIDTH, "rim_nodes": PEAK_RIM_NODES,
+                       "rho_per_decade": PEAK_RHO_PER_DECADE, "phi_intervals": PEAK_PHI_INTERVALS,
+                       "pe_min": PEAK_PE_MIN, "pe_max": PEAK_PECLET_MAX, "pe_per_decade": PEAK_PE_PER_DECADE,
+                       "quadrature": PEAK_QUADRATURE, "source": "mdrflash.kernels_peak.punch_dynamic"},
+                      {"seconds": time.perf_counter() - t0})
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    np.savez_compressed(path, rho=rho, phi_intervals=np.array(PEAK_PHI_INTERVALS), peclet=pe, dynamic=dyn,
+                        provenance=np.array(dumps(prov)))
+    return path
+
+
+@functools.lru_cache(maxsize=1)
+def _peak_table():
+    import os
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), PEAK_TABLE_FILE)
+    with np.load(path, allow_pickle=False) as d:
+        rho, n_phi, pe, dyn = d["rho"], int(d["phi_intervals"]), d["peclet"], d["dynamic"]
+    if not (np.array_equal(rho, _peak_rho_nodes()) and n_phi == PEAK_PHI_INTERVALS
+            and np.allclose(pe, _peak_pe_nodes(), rtol=1e-12, atol=0)):
+        raise RuntimeError(f"{PEAK_TABLE_FILE} does not match the PEAK_* grid constants: rebuild it with "
+                           "mdrflash.conduction.build_peclet_peak_table()")
+    lnp = np.log(pe)
+    return rho, n_phi, float(lnp[0]), float(lnp[1] - lnp[0]), np.ascontiguousarray(dyn, dtype=np.float64)
+
+
+def _field(beta, c, pe, r, phi):
+    from . import kernels_peak as K
+
+    r, phi = np.broadcast_arrays(np.asarray(r, dtype=float), np.asarray(phi, dtype=float))
+    out = K.contact_field(np.ascontiguousarray(r.ravel()), np.ascontiguousarray(np.abs(phi).ravel()),
+                          np.ascontiguousarray(beta, dtype=float), np.ascontiguousarray(c, dtype=float), float(pe),
+                          *_peak_table())
+    return out.reshape(r.shape)
+
+
+def disk_peak_response(rho, phi, peclet):
+    """Surface temperature ``U(ρ, φ; P)`` of the unit punch from the table (static closed form + ``V``).
+
+    Units of ``c/(2λ)`` for the flux ``(c/π)/sqrt(b² - r²)``; ``ρ = r/b``, ``φ`` the angle from
+    the downstream direction (``|φ| <= π``), ``P = Pe b/a`` the punch's own Péclet number in
+    ``[0, PEAK_PECLET_MAX]``. Linear in ρ, cubic in φ and in ln P between the table's nodes,
+    ``V ∝ P`` below :data:`PEAK_PE_MIN` and ``∝ 1/ρ`` beyond :data:`PEAK_RHO_OUTER`.
+    Vectorised over ``rho`` and ``phi``.
+    """
+    pe = float(_check_peclet(peclet, PEAK_PECLET_MAX))
+    r, f = np.asarray(rho, dtype=float), np.asarray(phi, dtype=float)
+    if not (np.all(np.isfinite(r)) and np.all(r >= 0)):
+        raise ParameterError("rho must be finite and >= 0 (radius in units of the punch's)")
+    if not (np.all(np.isfinite(f)) and np.all(np.abs(f) <= np.pi * (1 + 1e-12))):
+        raise ParameterError("phi must be an angle in [-pi, pi] (from the downstream direction)")
+    return _field(np.array([1.0]), np.array([1.0]), pe, r, np.minimum(np.abs(f), np.pi))
+
+
+def moving_disk_peak(profile, peclet, conductivity=1.0, return_position=False):
+    """Maximum surface temperature of the disk heated by the MDR flux of ``profile`` at Pe.
+
+    ``profile`` (a :class:`StepProfile`) read as the heat line density ``q1`` [W/m] of a
+    contact of half-width ``a`` (its disk flux ``q3`` is :meth:`StepProfile.flux`); the
+    half-space of conductivity ``conductivity`` [W/(m K)] streams at ``Pe = v0 a/(2κ)`` past
+    the disk. The surface field is the sum over the profile's steps (:func:`disk_peak_response`);
+    its maximum over the disk is searched on a polar grid (:data:`PEAK_SAMPLES`, plus every
+    step edge, where the field has a cusp) and refined locally (Nelder-Mead in the cell of the
+    best node, Brent along a cusp circle). At ``Pe = 0`` this is :meth:`StepProfile.disk_max`
+    of ``T1 = q1/(2λ)`` (the MDR pair). At ``Pe > 0`` the maximum moves downstream, on the
+    streaming axis for heat that peaks inside the disk, off it for heat concentrated at the
+    rim (the material crosses the hot ring along its flanks longest).
+
+    Parameters
+    ----------
+    profile : StepProfile
+        ``q1`` [W/m].
+    peclet : float
+        ``Pe`` in ``[0, PEAK_PECLET_MAX]``.
+    conductivity : float
+        ``λ`` [W/(m K)].
+    return_position : bool
+        Also return where the maximum sits, ``(x/a, |y|/a)`` (``x > 0`` downstream).
+
+    Returns
+    -------
+    float or (float, (float, float))
+        Temperature rise [K] (and position).
+    """
+    from scipy.optimize import minimize, minimize_scalar
+
+    pe = float(_check_peclet(peclet, PEAK_PECLET_MAX))
+    b, c = profile.steps()
+    beta = b / profile.radius
+    if pe == 0.0:
+        t, r = profile.disk_max(return_position=True)
+        value = t / (2.0 * float(conductivity))
+        return (value, (r / profile.radius, 0.0)) if return_position else value
+    nr, nphi = PEAK_SAMPLES
+    rr = np.unique(np.concatenate([np.linspace(0.0, 1.0, nr), beta[beta <= 1.0]]))
+    ph = np.linspace(0.0, np.pi, nphi)
+    T = _field(beta, c, pe, rr[:, None], ph[None, :])
+    i, k = np.unravel_index(int(np.argmax(T)), T.shape)
+    best = (float(T[i, k]), float(rr[i]), float(ph[k]))
+    r_lo, r_hi = float(rr[max(i - 1, 0)]), float(rr[min(i + 1, rr.size - 1)])
+    f_lo, f_hi = float(ph[max(k - 1, 0)]), float(ph[min(k + 1, ph.size - 1)])
+    # inside the neighbouring cells (the field is smooth there) ...
+    res = minimize(lambda z: -float(_field(beta, c, pe, z[0], z[1])), x0=[best[1], best[2]], method="Nelder-Mead",
+                   bounds=[(r_lo, r_hi), (f_lo, f_hi)], options={"xatol": 1e-9, "fatol": 1e-12 * abs(best[0])})
+    if -res.fun > best[0]:
+        best = (float(-res.fun), float(res.x[0]), float(res.x[1]))
+    # ... and along the node's circle when that is a cusp (a step edge or the rim)
+    if np.any(np.isclose(rr[i], beta, rtol=0, atol=1e-14)) and f_hi > f_lo:
+        r0 = float(rr[i])
+        res = minimize_scalar(lambda f: -float(_field(beta, c, pe, r0, f)), bounds=(f_lo, f_hi), method="bounded",
+                              options={"xatol": 1e-10})
+        if -res.fun > best[0]:
+            best = (float(-res.fun), r0, float(res.x))
+    value = best[0] / (2.0 * float(conductivity))
+    pos = (best[1] * math.cos(best[2]), best[1] * math.sin(best[2]))
+    return (value, pos) if return_position else value
+
+
+def peclet_peak_factor(peclet, profile):
+    """``T_max(0)/T_max(Pe)``: by how much the disk's peak falls at Pe, at fixed heat (:func:`moving_disk_peak`).
+
+    The counterpart for the maximum of the shape-aware mean factor
+    (:func:`peclet_conductance_factor`): the peak sits downstream, where the material arrives
+    preheated, and falls much less than the mean (for a uniform flux 1.207, 1.365, 1.622,
+    2.209 at Pe = 0.5, 1, 2, 5 against the mean's 1.280, 1.528, 1.950, 2.885).
+
+    Parameters
+    ----------
+    peclet : float
+        ``Pe`` in ``[0, PEAK_PECLET_MAX]``.
+    profile : StepProfile
+        The contact's symmetrised heat line density ``q1`` (``Contact.heat``); its disk
+        temperature at rest must have a positive maximum.
+
+    Returns
+    -------
+    float
+    """
+    rest = moving_disk_peak(profile, 0.0)
+    if not rest > 0:
+        raise ParameterError("the profile's disk temperature at rest has no positive maximum: no peak factor")
+    return rest / moving_disk_peak(profile, peclet)
 
 def contact_runs(contact, dx, part=None):
     """The contacts of a chain state as runs of cells, vectorised (the contacts of

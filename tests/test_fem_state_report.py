@@ -70,10 +70,18 @@ def test_rubber_table_orders_the_conductances(mini):
     assert rows[-1][cols.index("flash_winkler_series_K")] > 100 * rows[0][cols.index("flash_winkler_series_K")]
 
 
-def test_findings_report_the_missed_maximum_target(mini):
+def test_the_peak_follows_the_fem_maximum_where_one_mean_factor_cannot(mini):
     f = {x["name"]: x for x in mini["findings"]}
-    assert f["peclet_max_target"]["value"] > 0.1  # one factor per contact cannot follow the 3D maximum
-    assert "not met" in f["peclet_max_target"]["label"]
+    checks = {c["name"]: c for c in mini["checks"]}
+    # one mean factor per contact cannot follow the 3D maximum (at Pe = 1 it is >10 % low) ...
+    assert f["peclet_max_mean_factor"]["value"] > 0.1
+    # ... the peak of the chain's own heat does, against the FEM on a mesh graded towards it
+    assert checks["peclet_max"]["value"] < 0.1 and checks["peclet_max"]["passed"]
+    pe = col(mini, "contacts", "peclet_own").astype(float)
+    gp = col(mini, "contacts", "peak_factor_g").astype(float)
+    g = col(mini, "contacts", "factor_g").astype(float)
+    at1 = np.abs(pe - 1.0) < 0.1
+    assert np.all((gp[at1] > 1.0) & (gp[at1] < g[at1]))  # the peak falls with Pe, less than the mean
     assert 0.0 < f["heat_outside_contacts"]["value"] < 1.0
 
 
@@ -85,5 +93,6 @@ def test_quick_run_headline_numbers():
     assert checks["pe0_mean"]["value"] < 5e-3
     assert checks["peclet_mean"]["value"] < 0.05
     finding = {f["name"]: f for f in r["findings"]}
-    assert finding["peclet_max_target"]["value"] > 0.1
+    assert checks["peclet_max"]["value"] < 0.1
+    assert finding["peclet_max_mean_factor"]["value"] > 0.1
     assert finding["winkler_mean_at_pe10"]["value"] < 0.5

@@ -13,10 +13,15 @@ to the disk flux ``q3`` of the MDR pair and solved by the FEM on the half-space 
   mean and maximum over (i) the Winkler chain's ``T3`` and (ii) the Péclet-aware chain's:
   ``slide(..., conductance="peclet")`` re-solved from the state's inputs with
   ``Material.diffusivity = κ``, its contacts matched to the state's by overlap, each chain
-  against the FEM of its own contact heat. The 3D FEM is corrected by its own same-mesh
-  Pe = 0 error (``× T3/FEM(0)``), which removes the shared discretisation error (up to 10 %
-  on the maximum, at the cusps of ``T3``). Re-solves that fail are counted and listed, never
-  dropped silently; their rows carry no Péclet-aware numbers.
+  against the FEM of its own contact heat. The 3D FEM mean is corrected by its own same-mesh
+  Pe = 0 error (``× T3/FEM(0)``), which removes the shared discretisation error. The chain's
+  maximum is its *peak*, the moving disk's maximum of its own contact heat
+  (``Contact.moving_peak``; the T3 maximum of its site temperatures, with one mean factor per
+  contact, is shown beside it); the FEM maximum at Pe > 0 comes from a 3D mesh graded towards
+  the circle of that peak (``fem_reference.chain.peak_fem``: the maximum sits on a cusp, where
+  the ungraded mesh is up to 25 % low and the rest correction does not carry over). Re-solves
+  that fail are counted and listed, never dropped silently; their rows carry no Péclet-aware
+  numbers.
 
 Rubber-like parameters (κ = 1e-7 m²/s, λ_elastomer = 0.2 W/(m K), a counter body with
 λ_rigid = 3 λ_elastomer; G, η0, dx, h of the paper; v0 from 1 mm/s to 1 m/s, i.e. v̄ = 5 to
@@ -69,8 +74,9 @@ BANDS = ((0.0, 0.03), (0.03, 0.3), (0.3, 3.0), (3.0, 10.0 * (1 + 1e-9)), (10.0 *
 CONTACT_COLUMNS = ["scheme", "hurst", "vbar", "state_status", "kappa_m2_s", "contact", "sites", "half_width_m",
                    "peclet", "fem_over_winkler_mean", "fem_over_winkler_max", "peclet_status", "match",
                    "peclet_own", "factor_g", "signed_factor_g", "factor_rule", "heat_net_over_abs", "same_heat",
-                   "fem_over_peclet_mean", "fem_over_peclet_max",
-                   "fem_over_fixed_heat_mean", "fem_over_fixed_heat_max", "rest_max_error"]
+                   "fem_over_peclet_mean", "fem_over_peclet_max", "peak_factor_g", "fem_over_peclet_max_mean_factor",
+                   "fem_over_fixed_heat_mean", "fem_over_fixed_heat_max", "fem_over_fixed_heat_max_peak",
+                   "rest_max_error"]
 _TEXT = ("scheme", "state_status", "peclet_status", "match", "factor_rule")
 #: the chain's factor is the signed heat's shape-aware factor when the two agree to this (their table: 1e-3)
 SIGNED_RTOL = 3e-3
@@ -114,9 +120,12 @@ def _contact_rows(key, out):
                      c["peclet"], _get(w, "fem_over_chain", "mean"), _get(w, "fem_over_chain", "max"), pst,
                      p.get("match", "-"), _get(p, "peclet"), g, gs, rule, _get(p, "heat_net_over_abs"),
                      bool(p.get("same_heat", False)), _get(p, "fem_over_chain", "mean"),
-                     _get(p, "fem_over_chain", "max"),
+                     _get(p, "fem_over_chain", "max"), _get(p, "peak_factor"),
+                     _get(p, "fem_over_chain", "max_mean_factor"),
                      _get(ref, "mean_dT") / fixed["mean_dT"] if fixed and ref else np.nan,
                      _get(ref, "max_dT") / fixed["max_dT"] if fixed and ref else np.nan,
+                     _get(ref, "max_dT") / fixed["max_dT_peak"] if fixed and ref and "max_dT_peak" in fixed
+                     else np.nan,
                      _get(c, "fem_corrected", "rest_max_error")])
     return rows
 
@@ -145,7 +154,7 @@ def _rubber_rows(quick):
     usable coupled chain solves; and the paper scheme's Winkler/series value with its energy
     ratio ``Σp/(F_x v0)``."""
     import mdrflash as m
-    from mdrflash.conduction import chain_contacts
+    from mdrflash.conduction import chain_contacts, flash_peak
 
     R = RUBBER_REALISATIONS[quick]
     Z = paper.profiles(0.7, R, n=paper.N, seed=SEED)
@@ -153,7 +162,7 @@ def _rubber_rows(quick):
     combos = [(c, p) for c in ("winkler", "peclet") for p in ("series", "parallel")]
     rows = []
     for v0 in RUBBER_V0:
-        flash, bad, gmax, pes, length = {}, {}, 0.0, [], []
+        flash, bad, gmax, pes, length, peak = {}, {}, 0.0, [], [], {}
         for conductance, partition in combos:
             res = m.slide(Z, paper.DX, _rubber_material(partition), velocity=v0, Fbar=FBAR, isothermal=False,
                           conductance=conductance, scheme=RUBBER_SCHEME, strict=False)
@@ -162,6 +171,13 @@ def _rubber_rows(quick):
             bad[(conductance, partition)] = len(res) - len(ok)
             if conductance == "peclet":
                 gmax = max([gmax] + [float(np.max(r.peclet_factor)) for r in ok])
+                peaks = []
+                for r in ok:
+                    try:
+                        peaks.append(flash_peak(r))
+                    except m.ParameterError:  # a contact beyond the peak's Pe range
+                        peaks.append(np.nan)
+                peak[partition] = float(np.mean(peaks)) if peaks else np.nan
             elif partition == "series":
                 for r in ok:
                     cts = [c for c in chain_contacts(r).contacts if not c.full_ring]
@@ -171,6 +187,7 @@ def _rubber_rows(quick):
                       strict=False)
         ref_ok = [r for r in ref if m.usable(r.status, r.force_residual)]
         rows.append([v0, v0 * tau0 / paper.DX] + [flash[k] for k in combos]
+                    + [peak["series"], peak["parallel"]]
                     + [float(np.median(length)) / paper.DX if length else np.nan,
                        float(np.max(pes)) if pes else np.nan, float(np.median(pes)) if pes else np.nan, gmax,
                        sum(bad.values()),
@@ -178,6 +195,7 @@ def _rubber_rows(quick):
                        float(np.mean([np.sum(r.p) / (r.tangential_force * v0) for r in ref_ok])) if ref_ok
                        else np.nan])
     columns = (["v0_m_s", "vbar"] + [f"flash_{c}_{p}_K" for c, p in combos]
+               + ["peak_peclet_series_K", "peak_peclet_parallel_K"]
                + ["contact_length_median_dx", "pe_max", "pe_median", "factor_max", "not_usable",
                   "paper_scheme_flash_winkler_series_K", "paper_scheme_heat_over_FxV0"])
     return rows, columns
@@ -254,10 +272,10 @@ def run(quick=False, *, workdir=None, workers=None):
     worst_mean_all = _worst(err_mean[ok])
     n_abs = int(np.count_nonzero(ok & (_column(rows, "factor_rule") == "abs(q1)")))
     worst_max = _worst(err_max[ok])
+    err_max_mean_factor = np.abs(1.0 / _column(rows, "fem_over_peclet_max_mean_factor") - 1.0)
+    worst_max_mean_factor = _worst(err_max_mean_factor[ok & np.isfinite(err_max_mean_factor)])
     small = ok & (pe <= 0.1 * (1 + 1e-9))
     small_max = _worst(err_max[small])
-    levels = sorted(set(np.round(pe[ok], 12)))
-    pe_max_ok = [p for p in levels if np.all(err_max[ok][np.round(pe[ok], 12) <= p] <= MAX_TARGET)]
     w_mean = _column(rows, "fem_over_winkler_mean")
     w_max = _column(rows, "fem_over_winkler_max")
     tiny = np.isfinite(w_mean) & (pe_state <= 0.0101)
@@ -291,9 +309,16 @@ def run(quick=False, *, workdir=None, workers=None):
                 "T3 of its own temperatures against the 3D FEM of its own heat; the contacts where the chain "
                 "takes the factor of |q1| (finding peclet_mean_all) are left out here", digits=3, headline=True,
                 source=f"data/{NAME}_contacts.csv"),
-        C.check("peclet_max_small_pe", "Péclet-aware chain: worst |T3max / FEM max − 1| for Pe <= 0.1",
+        C.check("peclet_max", f"Péclet-aware chain: worst |peak / FEM max − 1| for Pe <= {PE_TARGET:g} (issue "
+                f"target {MAX_TARGET:.0%})", worst_max, MAX_TARGET, worst_max <= MAX_TARGET, criterion="<= tol",
+                detail="the chain's peak: the moving disk's maximum of the re-solved chain's own contact heat "
+                       "(Contact.moving_peak, its peak factor in place of the mean factor); the FEM maximum on a 3D "
+                       "mesh graded towards the circle of the moving peak (fem_reference.chain.peak_fem), whose "
+                       "own mesh error at a cusp is a few per cent (a convergence study of the hardest contact: "
+                       ":doc:`/model/heat-3d`)", digits=3, headline=True, source=f"data/{NAME}_contacts.csv"),
+        C.check("peclet_max_small_pe", "Péclet-aware chain: worst |peak / FEM max − 1| for Pe <= 0.1",
                 small_max, MAX_TARGET, small_max <= MAX_TARGET, criterion="<= tol",
-                detail="where the maximum still falls like the mean", digits=3, source=f"data/{NAME}_contacts.csv"),
+                detail="where the maximum hardly moves", digits=3, source=f"data/{NAME}_contacts.csv"),
     ]
     findings = [
         C.finding("peclet_mean_all", f"Péclet-aware chain: worst |T̄3 / FEM mean − 1| for Pe <= {PE_TARGET:g}, all "
@@ -302,12 +327,11 @@ def run(quick=False, *, workdir=None, workers=None):
                   "disk response below SIGNED_HEAT_MIN = 1 % of that of |q1|) that the chain takes the factor of "
                   "|q1|, which is not the factor of the 3D disk mean; the shape-aware factor of the signed heat "
                   "follows the FEM there too (finding fixed_heat_mean)", digits=3, headline=True, source=f"data/{NAME}_contacts.csv"),
-        C.finding("peclet_max_target", f"issue target ({MAX_TARGET:.0%}) for the Péclet-aware maximum, Pe <= "
-                  f"{PE_TARGET:g}: worst |T3max / FEM max − 1| ({'met' if worst_max <= MAX_TARGET else 'not met'})",
-                  worst_max, detail="one factor per contact cannot follow the maximum: the 3D maximum (near the "
-                  "trailing edge, where the material arrives preheated) falls much less than the mean; the target "
-                  f"holds up to Pe = {max(pe_max_ok) if pe_max_ok else 0:.3g} here", digits=3, headline=True,
-                  source=f"data/{NAME}_contacts.csv"),
+        C.finding("peclet_max_mean_factor", f"the same maximum from the chain's site temperatures (T3 max of "
+                  f"T1 = q1/(2 λ* g), one mean factor per contact): worst |T3max / FEM max − 1|, Pe <= {PE_TARGET:g}",
+                  worst_max_mean_factor, detail="one mean factor per contact cannot follow the maximum: the 3D "
+                  "maximum (downstream, where the material arrives preheated) falls much less than the mean; hence "
+                  "the peak factor", digits=3, headline=True, source=f"data/{NAME}_contacts.csv"),
         C.finding("winkler_mean_at_pe10", f"FEM / Winkler mean ratio at Pe = {PE_TARGET:g} (median over contacts)",
                   float(np.median(w_mean[top])) if np.any(top) else np.nan, digits=3, headline=True),
         C.finding("winkler_max_at_pe10", f"FEM / Winkler max ratio at Pe = {PE_TARGET:g} (median over contacts)",
@@ -330,6 +354,11 @@ def run(quick=False, *, workdir=None, workers=None):
                                   f"rubber-like flash temperature rise at v0 = {RUBBER_V0[-1]:g} m/s, {conductance} "
                                   f"conductance, {partition} partition", rubber[-1][2 + j], unit="K", digits=3,
                                   source=f"data/{NAME}_rubber.csv"))
+    for j, partition in enumerate(("series", "parallel")):
+        findings.append(C.finding(f"rubber_peak_peclet_{partition}",
+                                  f"rubber-like peak temperature rise of the Péclet-aware contacts on the streaming "
+                                  f"half-space at v0 = {RUBBER_V0[-1]:g} m/s, {partition} partition",
+                                  rubber[-1][6 + j], unit="K", digits=3, source=f"data/{NAME}_rubber.csv"))
     tables = {
         "contacts": C.table("Per contact and κ: the FEM (3D, corrected by its same-mesh Pe = 0 error) over each "
                             "chain's disk temperatures, mean and maximum: the Winkler state and the Péclet-aware "
@@ -351,7 +380,9 @@ def run(quick=False, *, workdir=None, workers=None):
         "rubber": C.table(f"Flash temperature rise [K] at κ = {RUBBER_KAPPA:g} m²/s, λ_elastomer = {RUBBER_LAMBDA:g} "
                           f"W/(m K), λ_rigid = {RIGID_OVER_ELASTOMER:g} λ_elastomer (H = 0.7, F̄ = {FBAR:g}, n = "
                           f"{paper.N}, mean over {RUBBER_REALISATIONS[quick]} realisations; G, η0, dx, h of the "
-                          f"paper): coupled {RUBBER_SCHEME}-scheme chain solves with each conductance and partition; "
+                          f"paper): coupled {RUBBER_SCHEME}-scheme chain solves with each conductance and partition "
+                          "(flash: the chain's largest site temperature rise; peak: the Péclet-aware chain's "
+                          "largest contact peak on the streaming half-space, conduction.flash_peak); "
                           "contact length and Pe of the Winkler/series contacts; the paper scheme's Winkler/series "
                           "flash and its heat over F_x v0 for reference", rubber_cols, rubber),
     }
@@ -365,14 +396,16 @@ def run(quick=False, *, workdir=None, workers=None):
         f"{np.median(w_mean[top]) if np.any(top) else np.nan:.2f} of the Winkler value at Pe = {PE_TARGET:g}. "
         f"The Péclet-aware chain, re-solved from each state's inputs, {'meets' if worst_mean <= MEAN_TARGET else 'misses'}"
         f" the mean target (worst {worst_mean:.2%} for Pe <= {PE_TARGET:g}) where its factor is that of the "
-        f"contact's signed heat ({worst_mean_all:.2%} with the {n_abs} row(s) where it takes |q1|) but not the "
-        f"maximum (worst "
-        f"{worst_max:.0%}; one factor per contact cannot follow the 3D hot spot at the trailing edge, which cools "
-        f"less than the mean; 10 % holds up to Pe = {max(pe_max_ok) if pe_max_ok else 0:.2g}). "
+        f"contact's signed heat ({worst_mean_all:.2%} with the {n_abs} row(s) where it takes |q1|); its peak (the "
+        f"moving disk's maximum of its own heat) {'meets' if worst_max <= MAX_TARGET else 'misses'} the maximum "
+        f"target (worst {worst_max:.1%} against the FEM on a mesh graded towards the peak), where the chain's "
+        f"site temperatures with one mean factor per contact are up to {worst_max_mean_factor:.0%} off (the 3D hot "
+        f"spot downstream cools less than the mean). "
         f"{len(failures)} of {n_resolves} re-solves did not converge (listed). Heat outside contacts: "
         f"{np.min(fracs):.1%}-{np.max(fracs):.1%} of the total. Rubber-like parameters at 1 m/s: flash rise "
         f"{rubber[-1][2]:.3g} K (Winkler, series) against {rubber[-1][4]:.3g} K (Péclet-aware, series), "
-        f"{rubber[-1][3]:.3g} K and {rubber[-1][5]:.3g} K in parallel.")
+        f"{rubber[-1][3]:.3g} K and {rubber[-1][5]:.3g} K in parallel; the Péclet-aware contacts' peak on the "
+        f"streaming half-space {rubber[-1][6]:.3g} K (series) and {rubber[-1][7]:.3g} K (parallel).")
     return C.finish({"name": NAME, "title": "Flash temperatures against the 3D half-space", "quick": quick,
                      "summary": summary,
                      "parameters": {"states": STATES[quick], "n": n, "Fbar": FBAR, "seed": SEED,
@@ -405,10 +438,13 @@ def plot(result, outdir):
         ax.semilogx(col("peclet"), col(f"fem_over_winkler_{what}"), "o", mfc="none", label="FEM / Winkler T3")
         pe, ratio = col("peclet_own"), col(f"fem_over_peclet_{what}")
         ax.semilogx(pe[~fallback], ratio[~fallback], "s", ms=4, color="tab:orange",
-                    label="FEM / Péclet-aware T3 (re-solved)")
+                    label="FEM / Péclet-aware chain (re-solved; max: its peak)")
         if fallback.any():
             ax.semilogx(pe[fallback], ratio[fallback], "x", ms=6, color="tab:red",
                         label="... chain factor of |q1| (mixed-sign heat)")
+        if what == "max":
+            ax.semilogx(pe, col("fem_over_peclet_max_mean_factor"), "^", ms=4, mfc="none", color="tab:purple",
+                        label="FEM / T3 max of the chain's site temperatures (mean factor)")
         tol = MEAN_TARGET if what == "mean" else MAX_TARGET
         ax.axhspan(1 / (1 + tol), 1 / (1 - tol), color="tab:green", alpha=0.15, label=f"target ±{tol:.0%}")
         ax.axhline(1.0, color="k", lw=0.7)
@@ -430,7 +466,8 @@ def plot(result, outdir):
     p = C.save_png(fig, f"{outdir}/{NAME}.png", result)
     return [{"file": str(p), "caption": "Left and centre: per contact of real chain states (H = 0, 0.7, 2; both "
              "schemes) the 3D FEM disk temperature heated by the contact's MDR flux over the Winkler T3 and over "
-             "the Péclet-aware chain's T3 (re-solved, its own heat), mean and maximum, against Pe; shaded: the "
+             "the Péclet-aware chain (re-solved, its own heat: T3 mean; for the maximum its peak, and, triangles, "
+             "the T3 maximum of its site temperatures), against Pe; shaded: the "
              "issue's targets; crosses: contacts whose mixed-sign heat makes the chain take the factor of |q1|. "
              "Right: the flash temperature rise of rubber-like parameters against v0 with each conductance and "
              "partition (continuum scheme; dotted: the paper scheme, which loses most of the heat at v̄ >> 1)."}]

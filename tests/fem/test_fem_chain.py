@@ -80,8 +80,7 @@ def test_disk_aligned_mesh_graded_towards_the_peak():
         M.disk_aligned_nu(40, [], peak=1.5)
     with pytest.raises(ValueError, match="peak"):
         solve.disk("radial-flux", radial_flux=C.StepProfile([0.0, 1.0], [1.0]), peak="centre")
-    with pytest.raises(ValueError, match="axisymmetric"):
-        solve.disk("radial-flux", radial_flux=C.StepProfile([0.0, 1.0], [1.0]), peclet=1.0, peak=0.5)
+    # (a peak grading in 3D, towards a moving contact's peak circle: tests/fem/test_peak_mesh.py)
 
 
 def _nodal_error(sp, at, exact, **kw):
@@ -248,7 +247,11 @@ def test_state_cli_end_to_end_on_a_saved_state(state_files, tmp_path, scheme):
         twin = min(heat.contacts, key=lambda ct: abs(ct.centre - pa["centre"]))
         w = twin.winkler_disk()
         assert pa["mean_dT"] == pytest.approx(w["mean_dT"], rel=1e-12)
-        assert pa["max_dT"] == pytest.approx(w["max_dT"], rel=1e-12)
+        # the maximum is the chain's peak (the moving disk's maximum of its own heat); the T3 maximum
+        # of its site temperatures (one mean factor per contact) is kept beside it
+        assert pa["max_dT"] == pytest.approx(twin.moving_peak(st.velocity, kappa, st.material), rel=1e-12)
+        assert pa["max_dT_mean_factor"] == pytest.approx(w["max_dT"], rel=1e-12)
+        assert pa["max_dT"] > pa["max_dT_mean_factor"]
         if scheme == "paper":
             assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
             # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
@@ -302,7 +305,9 @@ def test_isothermal_state_keeps_its_heat_and_shares_the_fem(tmp_path):
         pa = c["peclet_aware"]
         assert pa["match"] == "same" and pa["same_heat"] and pa["fem"] == c["fem"]
         assert pa["mean_dT"] == pytest.approx(c["winkler"]["mean_dT"] / pa["factor"], rel=1e-10)
-        assert pa["max_dT"] == pytest.approx(c["winkler"]["max_dT"] / pa["factor"], rel=1e-10)
+        assert pa["max_dT_mean_factor"] == pytest.approx(c["winkler"]["max_dT"] / pa["factor"], rel=1e-10)
+        assert pa["max_dT"] == pytest.approx(c["winkler"]["max_dT"] / pa["peak_factor"], rel=1e-10)
+        assert pa["max_dT"] == pytest.approx(c["peclet_fixed_heat"]["max_dT_peak"], rel=1e-10)
         # with the heat fixed, the estimate is the re-solve (the factor's table against its exact form)
         assert pa["factor"] == pytest.approx(c["peclet_fixed_heat"]["factor"], rel=2e-3)
 
