@@ -47,7 +47,7 @@ STATES = {True: [("paper", 0.7, 1.0), ("paper", 2.0, 1.0), ("continuum", 0.0, 1.
 N_SITES = {True: 512, False: 1024}
 #: contacts per (state, κ) and the Pe of the hottest contact that fixes κ
 CONTACTS = {True: "hottest:1", False: "hottest:2"}
-PECLETS = {True: (0.01, 0.1, 1.0, 10.0), False: (0.01, 0.1, 0.3, 1.0, 3.0, 10.0)}
+PECLETS = {True: (0.01, 1.0, 10.0), False: (0.01, 0.1, 0.3, 1.0, 3.0, 10.0)}
 #: 3D meshes (quick: coarse, corrected by the same mesh at rest; full: the default mesh)
 FEM_OPTIONS = {True: {"base_cells": 10}, False: {}}
 #: contacts per state of the Pe = 0 check (axisymmetric, default mesh)
