@@ -455,9 +455,12 @@ def plot(result, outdir):
     rc = r["columns"]
     v0 = np.array([row[0] for row in r["rows"]], dtype=float)
     for name, style in (("flash_winkler_series_K", "o-"), ("flash_winkler_parallel_K", "o--"),
-                        ("flash_peclet_series_K", "s-"), ("flash_peclet_parallel_K", "s--")):
+                        ("flash_peclet_series_K", "s-"), ("flash_peclet_parallel_K", "s--"),
+                        ("peak_peclet_series_K", "^:"), ("peak_peclet_parallel_K", "v:")):
         y = np.array([row[rc.index(name)] for row in r["rows"]], dtype=float)
-        axs[2].loglog(v0, y, style, label=name[6:-2].replace("_", ", "))
+        what, rest = name[:-2].split("_", 1)
+        axs[2].loglog(v0, y, style, mfc="none" if what == "peak" else None,
+                      label=f"{what}: {rest.replace('_', ', ')}")
     y = np.array([row[rc.index("paper_scheme_flash_winkler_series_K")] for row in r["rows"]], dtype=float)
     axs[2].loglog(v0, y, ":", color="0.5", label="winkler, series, paper scheme")
     axs[2].set(xlabel="v0 [m/s]", ylabel="flash temperature rise [K]",
@@ -470,7 +473,8 @@ def plot(result, outdir):
              "the T3 maximum of its site temperatures), against Pe; shaded: the "
              "issue's targets; crosses: contacts whose mixed-sign heat makes the chain take the factor of |q1|. "
              "Right: the flash temperature rise of rubber-like parameters against v0 with each conductance and "
-             "partition (continuum scheme; dotted: the paper scheme, which loses most of the heat at v̄ >> 1)."}]
+             "partition (continuum scheme; open triangles: the Péclet-aware contacts' peak on the streaming "
+             "half-space; grey dotted: the paper scheme, which loses most of the heat at v̄ >> 1)."}]
 
 
 def main(argv=None):
