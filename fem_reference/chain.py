@@ -437,9 +437,8 @@ def _part(contact, res, v0, kappa):
         # "The peak of a contact"); the T3 maximum of the chain's site temperatures (one mean
         # factor per contact) is kept beside it
         out["max_dT_mean_factor"] = out["max_dT"]
-        out["max_dT"] = float(contact.moving_peak(v0, kappa, res.material))
-        rest = conduction.moving_disk_peak(h, 0.0)
-        out["peak_factor"] = float(rest / conduction.moving_disk_peak(h, pe)) if rest > 0 else float("nan")
+        peak, g_peak = contact.moving_peak(v0, kappa, res.material, return_factor=True)
+        out["max_dT"], out["peak_factor"] = float(peak), float(g_peak)
     return out
 
 

@@ -390,7 +390,7 @@ class Contact:
         """The Winkler temperatures mapped to the disk: ``{"mean_dT", "max_dT"}`` [K] of ``T3``."""
         return {"mean_dT": self.temperature.disk_mean(), "max_dT": self.temperature.disk_max()}
 
-    def moving_peak(self, velocity: float, diffusivity: float, material) -> float:
+    def moving_peak(self, velocity: float, diffusivity: float, material, return_factor: bool = False):
         """Peak surface temperature rise [K] of the contact's heat on the half-space streaming at its Pe.
 
         The disk's maximum at rest, ``max T3`` of ``q1/2``, over the material's contact
@@ -400,17 +400,21 @@ class Contact:
         (also where the heat's disk temperature at rest has no positive maximum and there is no
         peak factor: then at the conductivity at rest for any law).
         ``Pe = v0 a/(2κ)`` must be at most :data:`PEAK_PECLET_MAX`; a full-ring contact (no
-        disk) gets its chain maximum ``chain_max_dT``.
+        disk) gets its chain maximum ``chain_max_dT``. With ``return_factor``: ``(value,
+        g_peak)`` (NaN where there is no peak factor, 1 for a full ring).
         """
         if self.full_ring:
-            return self.chain_max_dT
+            return (self.chain_max_dT, 1.0) if return_factor else self.chain_max_dT
         pe = self.peclet(velocity, diffusivity)
-        if moving_disk_peak(self.heat, 0.0) <= 0.0:
+        rest = moving_disk_peak(self.heat, 0.0)
+        if rest <= 0.0:
             # heat whose disk temperature at rest has no positive maximum (mixed-sign heat of the
             # paper power): no peak factor; the moving field's maximum at the conductivity at rest
-            return moving_disk_peak(self.heat, pe, material.contact_conductivity(1.0))
-        g = peclet_peak_factor(pe, self.heat) if pe > 0 else 1.0
-        return moving_disk_peak(self.heat, 0.0, material.contact_conductivity(g))
+            value, g = moving_disk_peak(self.heat, pe, material.contact_conductivity(1.0)), float("nan")
+        else:
+            g = rest / moving_disk_peak(self.heat, pe) if pe > 0 else 1.0  # peclet_peak_factor
+            value = rest / material.contact_conductivity(g)  # rest: the peak at λ = 1
+        return (value, g) if return_factor else value
 
 
 @dataclass
