@@ -557,15 +557,9 @@ def flash_peak(state, diffusivity=None) -> float:
     kappa = diffusivity if diffusivity is not None else getattr(state.material, "diffusivity", None)
     if kappa is not None and not (math.isfinite(float(kappa)) and float(kappa) > 0):
         raise ParameterError(f"diffusivity must be a finite number > 0 [m^2/s], got {kappa!r}")
-    v0 = float(state.velocity)
-    peaks = []
-    for ct in chain_contacts(state).contacts:
-        if kappa is None:
-            peaks.append(ct.chain_max_dT if ct.full_ring else
-                         moving_disk_peak(ct.heat, 0.0, state.material.contact_conductivity(1.0)))
-        else:
-            peaks.append(ct.moving_peak(v0, float(kappa), state.material))
-    return float(max(peaks))
+    at = math.inf if kappa is None else float(kappa)  # κ = ∞: Pe = 0, the factor 1
+    return float(max(ct.moving_peak(float(state.velocity), at, state.material)
+                     for ct in chain_contacts(state).contacts))
 
 # --------------------------------------------------------------------------------------------
 # moving half-space: mean disk temperature of an axisymmetric flux at any Pe
