@@ -9,9 +9,11 @@ v̄ and the factors are far from 1) and with ``conductance="winkler"``, coupled 
 schemes; best of ``--repeat`` runs, measured alternately so that a change of machine load
 affects both. Prints the time per realisation, the ratio Péclet/Winkler, the mean number of
 exact ring passes (``iterations``) of each, the largest factor ``g``, the realisations that
-did not converge and, from one further untimed run, the rounds of the Péclet fixed point per
-coupled row (mean/max: re-solves after the start, :func:`mdrflash.solver._peclet_loop`) and
-the ring passes per re-solve. Target: Péclet/Winkler <= 2 for every coupled case. ``--isothermal`` adds
+did not converge, the rounds of the Péclet fixed point per coupled row (mean/max,
+``SlideResult.peclet_rounds``: one thermal pass each while they are joint, a force-controlled
+re-solve after), the ring passes per round beyond the Winkler solve's and the ratio of the
+passes of the rows that converged with both conductances (the cost without the rows that
+end at the iteration limit or in a thermal force jump). Target: Péclet/Winkler <= 2 for every coupled case. ``--isothermal`` adds
 the fixed-viscosity solves (informative: the Winkler ones take the one-call batch path).
 
 Timings move by about ±25 % with the machine's load; the ratios are measured inside one run.
@@ -42,35 +44,15 @@ def _median_flash_ratio(peclet, winkler):
     return float(np.median(r)) if r else float("nan")
 
 
-def fixed_point_rounds(solve):
-    """Run ``solve()`` once with :func:`mdrflash.solver._peclet_loop` instrumented (not timed):
-    per coupled row the number of rounds (re-solves) of the Péclet fixed point and the exact
-    ring passes of each. Returns ``(mean rounds, max rounds, mean passes per re-solve)``."""
-    from mdrflash import solver
-    loop = solver._peclet_loop
-    rounds, passes = [], []
-
-    def counted(ctx, resolve, *args, **kw):
-        n = [0]
-
-        def resolve_counted(Kc, prev):
-            out = resolve(Kc, prev)
-            n[0] += 1
-            passes.append(out[0][4] - prev[4])
-            return out
-        try:
-            return loop(ctx, resolve_counted, *args, **kw)
-        finally:
-            rounds.append(n[0])
-    solver._peclet_loop = counted
-    try:
-        solve()
-    finally:
-        solver._peclet_loop = loop
+def fixed_point_rounds(results):
+    """Per coupled row the rounds of the Péclet fixed point after its start
+    (``SlideResult.peclet_rounds``: one thermal pass each while they are joint, a
+    force-controlled re-solve after) and the exact ring passes per round beyond those of the
+    Winkler solve of the same row. Returns ``(mean rounds, max rounds)``."""
+    rounds = [r.peclet_rounds for r in results]
     if not rounds:
-        return float("nan"), 0, float("nan")
-    return (float(np.mean(rounds)), int(np.max(rounds)),
-            float(np.mean(passes)) if passes else float("nan"))
+        return float("nan"), 0
+    return float(np.mean(rounds)), int(np.max(rounds))
 
 
 def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
@@ -85,7 +67,11 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
                 tw, rw, tp, rp = best_pair(lambda kw=kw: slide(Z, dx, mat, **kw),
                                            lambda kw=kw, mp=mat_p: slide(Z, dx, mp, conductance="peclet", **kw),
                                            repeat)
-                rounds = fixed_point_rounds(lambda kw=kw, mp=mat_p: slide(Z, dx, mp, conductance="peclet", **kw))
+                rounds = fixed_point_rounds(rp)
+                extra = float(np.mean([p.iterations - w.iterations for p, w in zip(rp, rw)]))
+                both = [(p, w) for p, w in zip(rp, rw) if p.converged and w.converged]
+                passes_conv = (sum(p.iterations for p, _ in both) / sum(w.iterations for _, w in both)
+                               if both else float("nan"))
                 rows.append(dict(
                     kappa=kappa, scheme=scheme, vbar=vb, Fbar=fb, coupled=not iso, winkler_ms=tw / len(Z) * 1e3,
                     peclet_ms=tp / len(Z) * 1e3, ratio=tp / tw,
@@ -95,7 +81,9 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
                     not_converged_peclet=int(sum(not r.converged for r in rp)),
                     peclet_status={lab: int(sum(r.status.label == lab for r in rp))
                                    for lab in sorted({r.status.label for r in rp})},
-                    rounds_mean=rounds[0], rounds_max=rounds[1], passes_per_resolve=rounds[2],
+                    rounds_mean=rounds[0], rounds_max=rounds[1],
+                    passes_per_round=extra / rounds[0] if rounds[0] > 0 else float("nan"),
+                    passes_ratio_converged=passes_conv,
                     factor_max=float(np.max([np.max(r.peclet_factor) for r in rp if r.peclet_factor is not None])),
                     flash_ratio=_median_flash_ratio(rp, rw)))
     return rows
@@ -123,13 +111,14 @@ def main(argv=None):
     ratios = cost_ratios(Z, dx, mat, args.kappa, repeat, cases, ("paper", "continuum"),
                          (False, True) if args.isothermal else (False,))
     say(f"{'kappa':>6} {'scheme':>9} {'vbar':>5} {'Fbar':>5} {'solve':>8} {'winkler':>10} {'peclet':>10} {'ratio':>6} "
-        f"{'passes w/p':>11} {'not conv w/p':>12} {'g max':>6} {'flash p/w':>9} {'rounds':>10} {'pass/round':>10}")
+        f"{'passes w/p':>11} {'not conv w/p':>12} {'g max':>6} {'flash p/w':>9} {'rounds':>10} {'pass/round':>10} {'passes p/w conv':>15}")
     for r in ratios:
         say(f"{r['kappa']:6.0e} {r['scheme']:>9} {r['vbar']:5g} {r['Fbar']:5g} {'coupled' if r['coupled'] else 'iso':>8} "
             f"{r['winkler_ms']:8.3f}ms {r['peclet_ms']:8.3f}ms {r['ratio']:6.2f} "
             f"{r['iterations_winkler']:5.1f}/{r['iterations_peclet']:<5.1f} "
             f"{r['not_converged_winkler']:>5d}/{r['not_converged_peclet']:<5d}  {r['factor_max']:6.2f} "
-            f"{r['flash_ratio']:9.3f} {r['rounds_mean']:5.1f}/{r['rounds_max']:<4d} {r['passes_per_resolve']:10.1f}")
+            f"{r['flash_ratio']:9.3f} {r['rounds_mean']:5.1f}/{r['rounds_max']:<4d} {r['passes_per_round']:10.2f} "
+            f"{r['passes_ratio_converged']:15.2f}")
     for r in ratios:
         if r["not_converged_peclet"]:
             say(f"  kappa={r['kappa']:g} {r['scheme']} vbar={r['vbar']:g} Fbar={r['Fbar']:g}: Péclet statuses "

@@ -1311,6 +1311,14 @@ def contact_runs(contact, dx, part=None):
     return cells, lo_u, hi_u, run, 0.5 * (xmin + xmax), 0.5 * (xmax - xmin)
 
 
+def check_chain_peclet(top):
+    """Refuse a chain state whose largest contact Péclet number ``top`` exceeds
+    :data:`PECLET_CHAIN_MAX` (:class:`mdrflash.errors.ParameterError` naming the range)."""
+    if top > PECLET_CHAIN_MAX:
+        raise ParameterError(f"Péclet number of a contact must be in [0, {PECLET_CHAIN_MAX:g}],"
+                             f" got {top:.4g} (check the diffusivity and velocity)")
+
+
 def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, compiled=True):
     """Péclet factor ``g`` of every site of a chain state (1 outside contacts).
 
@@ -1353,9 +1361,7 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
                            float(dx), float(velocity), float(diffusivity), float(lnpe[0]),
                            float(lnpe[1] - lnpe[0]), dyn, SIGNED_HEAT_MIN, PECLET_CHAIN_MAX,
                            PARTIAL_RAMP, g)
-        if top > PECLET_CHAIN_MAX:
-            raise ParameterError(f"Péclet number of a contact must be in [0, {PECLET_CHAIN_MAX:g}],"
-                                 f" got {top:.4g} (check the diffusivity and velocity)")
+        check_chain_peclet(top)
         return g
     g = np.ones(n)
     cells, lo, hi, run, c, a = contact_runs(contact, dx, part)

@@ -94,65 +94,122 @@ def _mean_preserving(resp, wts, start, k0, k1, n, target, g0):
     return g0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _edge_values(x, c, a, pe, pe0, jp, fp, mode, nb, dyn):
+    """``(F(x) at rest, F(x) at Pe)`` of one cell edge (:func:`_F` with Pe 0 and Pe, the
+    same operations as :func:`_response`; the Péclet interpolation ``mode, jp, fp`` of the
+    contact computed once by :func:`_peclet_weights`)."""
+    t = (x - c) / a
+    sg = 1.0
+    if t < 0.0:
+        t = -t
+        sg = -1.0
+    b = t
+    if b > 1.0:
+        b = 1.0
+    static = math.asin(b) + b * math.sqrt(max(1.0 - b * b, 0.0))
+    if mode == 0:
+        return sg * static, sg * static
+    u = b * nb
+    ib = int(u)
+    if ib > nb - 1:
+        ib = nb - 1
+    fb = u - ib
+    if mode == 1:
+        d = ((1.0 - fb) * dyn[0, ib] + fb * dyn[0, ib + 1]) * pe / pe0
+    else:
+        d = ((1.0 - fp) * ((1.0 - fb) * dyn[jp, ib] + fb * dyn[jp, ib + 1])
+             + fp * ((1.0 - fb) * dyn[jp + 1, ib] + fb * dyn[jp + 1, ib + 1]))
+    return sg * static, sg * (static + d)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _peclet_weights(pe, lnpe0, dlnpe, npe):
+    """``(mode, jp, fp, pe0)`` of :func:`_response` at ``pe``: mode 0 at rest, 1 below the
+    table (linear in Pe), 2 in the table (row ``jp``, weight ``fp``)."""
+    pe0 = math.exp(lnpe0)
+    if pe <= 0.0:
+        return 0, 0, 0.0, pe0
+    if pe < pe0:
+        return 1, 0, 0.0, pe0
+    v = (math.log(pe) - lnpe0) / dlnpe
+    jp = int(v)
+    if jp > npe - 2:
+        jp = npe - 2
+    fp = v - jp
+    if fp > 1.0:
+        fp = 1.0
+    return 2, jp, fp, pe0
+
+
 @njit(cache=True, nogil=True)
 def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max, ramp, g):
     """Fill ``g`` (one factor per site, 1 outside contacts). ``part`` is ``(n, 2)`` [m] for
     the continuum scheme, empty for the paper's. Returns the largest Pe of a contact (the
-    caller refuses values above ``pe_max``; then ``g`` is incomplete)."""
+    caller refuses values above ``pe_max``; then ``g`` is incomplete).
+
+    One pass over the ring collects the contact cells; the runs are then walked on that
+    list, each cell edge evaluated once (neighbouring cells of a run share theirs) and each
+    contact's Péclet interpolation once: the same values as :func:`_F` at every edge. (It
+    is evaluated every round of the fixed point: on states with a few % of the sites in
+    contact this is 3-5 times cheaper than walking the whole ring.)"""
     n = contact.shape[0]
     continuum = part.shape[0] == n
     npe, nb1 = dyn.shape
     nb = nb1 - 1
     for i in range(n):
         g[i] = 1.0
-    has = np.zeros(n, dtype=np.bool_)
+    cells = np.empty(n, dtype=np.int64)  # the contact cells, in ascending site order
     lo = np.empty(n)
     hi = np.empty(n)
-    wts = np.empty(n if continuum else 0)
-    resp = np.empty(n if continuum else 0)
+    m = 0
     for i in range(n):
         if continuum:
             s1 = part[i, 0]
             s2 = part[i, 1]
             if s1 == s1 and s2 > s1:
-                has[i] = True
-                lo[i] = (i + 1) * dx - s2
-                hi[i] = (i + 1) * dx - s1
+                cells[m] = i
+                lo[m] = (i + 1) * dx - s2
+                hi[m] = (i + 1) * dx - s1
+                m += 1
         elif contact[i]:
-            has[i] = True
-            lo[i] = i * dx - 0.5 * dx
-            hi[i] = i * dx + 0.5 * dx
-    # a break in the ring: a cell not linked to the next one (i -> i+1)
-    start = -1
-    for i in range(n):
-        j = i + 1 if i + 1 < n else 0
-        link = has[i] and has[j] and (contact[j] if continuum else True)
-        if not link:
-            start = j
-            break
-    if start < 0:
-        return 0.0  # one contact around the whole ring: no disk, g = 1
+            cells[m] = i
+            lo[m] = i * dx - 0.5 * dx
+            hi[m] = i * dx + 0.5 * dx
+            m += 1
+    if m == 0:
+        return 0.0
+    # the walk starts after the first site i not linked to i + 1 (linked: both are cells
+    # and, continuum scheme, the vertex i + 1 is in contact): at site 1 where site 0 is not a
+    # cell, else after the first run; cells before ``start`` are walked last, shifted by L
+    if cells[0] != 0:
+        qs = 0
+        start = 1
+    else:
+        qs = -1
+        for q in range(m):
+            if not _linked(cells, q, m, n, contact, continuum):
+                qs = q + 1 if q + 1 < m else 0
+                start = cells[q] + 1
+                break
+        if qs < 0:
+            return 0.0  # one contact around the whole ring: no disk, g = 1
+    d0s = np.empty(m)
+    wts = np.empty(m if continuum else 0)
+    resp = np.empty(m if continuum else 0)
     pe_top = 0.0
     L = n * dx
     k = 0
-    while k < n:
-        i = _ring(start + k, n)
-        if not has[i]:
-            k += 1
-            continue
-        # a run of linked cells from position k (indices in ring order from start)
+    while k < m:
+        # a run of linked cells from list position k (positions in walk order from qs)
         k0 = k
-        xmin = lo[i] + (L if i < start else 0.0)
-        xmax = hi[i] + (L if i < start else 0.0)
-        while True:
-            j = _ring(start + k + 1, n)
-            ii = _ring(start + k, n)
-            link = k + 1 < n and has[ii] and has[j] and (contact[j] if continuum else True)
-            if not link:
-                break
+        q = _ring(qs + k, m)
+        xmin = lo[q] + (L if cells[q] < start else 0.0)
+        while k + 1 < m and _linked(cells, _ring(qs + k, m), m, n, contact, continuum):
             k += 1
-            xmax = hi[j] + (L if j < start else 0.0)
         k1 = k
+        q = _ring(qs + k1, m)
+        xmax = hi[q] + (L if cells[q] < start else 0.0)
         c = 0.5 * (xmin + xmax)
         a = 0.5 * (xmax - xmin)
         pe = v0 * a / (2.0 * kappa)
@@ -160,18 +217,29 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
             pe_top = pe
         if pe > pe_max:
             return pe_top
+        mode, jp, fp, pe0 = _peclet_weights(pe, lnpe0, dlnpe, npe)
         t0 = 0.0
         t1 = 0.0
         a0 = 0.0
         a1 = 0.0
+        x_prev = np.nan
+        f0_prev = 0.0
+        f1_prev = 0.0
         for kk in range(k0, k1 + 1):
-            ii = _ring(start + kk, n)
-            sh = L if ii < start else 0.0
-            q1 = p[ii] / dx
-            d0 = (_F(hi[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn)
-                  - _F(lo[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn))
-            d1 = (_F(hi[ii] + sh, c, a, pe, nb, lnpe0, dlnpe, npe, dyn)
-                  - _F(lo[ii] + sh, c, a, pe, nb, lnpe0, dlnpe, npe, dyn))
+            q = _ring(qs + kk, m)
+            sh = L if cells[q] < start else 0.0
+            q1 = p[cells[q]] / dx
+            xl = lo[q] + sh
+            if xl == x_prev:
+                f0l = f0_prev
+                f1l = f1_prev
+            else:
+                f0l, f1l = _edge_values(xl, c, a, pe, pe0, jp, fp, mode, nb, dyn)
+            x_prev = hi[q] + sh
+            f0_prev, f1_prev = _edge_values(x_prev, c, a, pe, pe0, jp, fp, mode, nb, dyn)
+            d0 = f0_prev - f0l
+            d1 = f1_prev - f1l
+            d0s[q] = d0
             t0 += q1 * d0
             t1 += q1 * d1
             a0 += abs(q1) * d0
@@ -186,23 +254,31 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         if continuum and num * den > 0.0:
             # ramp weights of the cells and their static responses A_i (q1 or |q1| as above)
             for kk in range(k0, k1 + 1):
-                ii = _ring(start + kk, n)
-                sh = L if ii < start else 0.0
+                q = _ring(qs + kk, m)
+                ii = cells[q]
                 w = (part[ii, 1] - part[ii, 0]) / (ramp * dx)
-                wts[ii] = w if w < 1.0 else 1.0
+                wts[q] = w if w < 1.0 else 1.0
                 q1 = p[ii] / dx
-                d0 = (_F(hi[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn)
-                      - _F(lo[ii] + sh, c, a, 0.0, nb, lnpe0, dlnpe, npe, dyn))
-                resp[ii] = (q1 if num == t0 else abs(q1)) * d0
-            gr = _mean_preserving(resp, wts, start, k0, k1, n, den, gr)
+                resp[q] = (q1 if num == t0 else abs(q1)) * d0s[q]
+            gr = _mean_preserving(resp, wts, qs, k0, k1, m, den, gr)
             for kk in range(k0, k1 + 1):
-                ii = _ring(start + kk, n)
-                g[ii] = 1.0 + (gr - 1.0) * wts[ii]
+                q = _ring(qs + kk, m)
+                g[cells[q]] = 1.0 + (gr - 1.0) * wts[q]
         else:
             for kk in range(k0, k1 + 1):
-                g[_ring(start + kk, n)] = gr
+                g[cells[_ring(qs + kk, m)]] = gr
         k = k1 + 1
     return pe_top
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _linked(cells, q, m, n, contact, continuum):
+    """Whether contact cell ``cells[q]`` is linked to the next site ``i + 1`` (ring): that
+    site is the next cell of the list and, continuum scheme, its vertex is in contact."""
+    i = cells[q]
+    j = i + 1 if i + 1 < n else 0
+    qn = q + 1 if q + 1 < m else 0
+    return cells[qn] == j and (contact[j] if continuum else True)
 
 
 @njit(cache=True, nogil=True)
@@ -266,12 +342,22 @@ def round_residuals(HG, count, g, G):
     than 2 rounds). One pass over the ring instead of five array operations; NaN in, NaN
     out."""
     n = g.shape[0]
-    top = -np.inf
+    return _residuals(G, g, HG, count, np.arange(n), n, -1, -np.inf)
+
+
+@njit(cache=True, nogil=True)
+def _residuals(G, g, HG, count, rows, m, skip, top):
+    """``(max |G - g|/max G, max |G - G_2|/max G)`` over the entries ``rows[j]`` (history
+    row ``j``), ``j < m``, except ``skip``; ``top`` the largest ``G`` of the entries left out
+    (-inf: none). NaN in, NaN out."""
     dg = 0.0
     d2 = 0.0
     two = count >= 2
     nan = False
-    for i in range(n):
+    for j in range(m):
+        i = rows[j]
+        if i == skip:
+            continue
         Gi = G[i]
         if Gi != Gi or g[i] != g[i]:
             nan = True
@@ -281,7 +367,7 @@ def round_residuals(HG, count, g, G):
         if d > dg:
             dg = d
         if two:
-            d = abs(Gi - HG[i, count - 2])
+            d = abs(Gi - HG[j, count - 2])
             if d > d2:
                 d2 = d
     if nan:
@@ -333,34 +419,497 @@ def anderson_push_step(Hg, HG, count, g, G, cand, out):
                 m += 1
                 break
     count += 1
-    if count < 2 or m == 0:
-        return count
+    if count >= 2 and m > 0:
+        _anderson_mix(HG, Hg, count, idx, m, out)
+    return count
+
+
+# ---------------------------------------------------------------------------------------
+# The whole fixed point of coupled rows, compiled (:func:`peclet_rows_paper`,
+# :func:`peclet_rows_continuum`): the thermal passes, the factors of every new state, the
+# residuals and the Anderson steps in one call per batch of rows, no Python per round. The
+# rounds are *joint*: one thermal pass each, the factors and the indentation updated
+# together (docs: model/heat-3d, "Cost of the fixed point"). The plain-Python loop
+# :func:`mdrflash.solver._peclet_loop` (a force-controlled re-solve every round) is the
+# reference they are tested against (tests/test_peclet_fused.py) and solves the rows at a
+# given indentation.
+
+from . import kernels as _kp  # noqa: E402  (the thermal kernels of the two schemes)
+from . import kernels_continuum as _kc  # noqa: E402
+
+#: ``action`` codes of :func:`joint_update` (SETTLED: the factors have, the force of the
+#: joint pass not yet)
+CONVERGED, GIVE_UP, GO_ON, SETTLED = 0, 1, 2, 3
+#: the mixed step is replaced by the plain one where it would move less than this fraction
+#: of the residual (it returns to the iterate, which repeats the round exactly)
+STEP_MIN = 0.1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _lam_eff(g, law):
+    """Effective conductivity of a site with factor ``g``: ``law = (mode, λ*, λ_e, λ_r)``,
+    mode 0 ``g λ*``, 1 parallel ``g λ_e + λ_r``, 2 series ``1/(1/(g λ_e) + 1/λ_r)``
+    (:meth:`mdrflash.material.Material.contact_conductivity`, the same operations)."""
+    mode = law[0]
+    if mode == 0.0:
+        return g * law[1]
+    if mode == 1.0:
+        return g * law[2] + law[3]
+    return 1.0 / (1.0 / (g * law[2]) + 1.0 / law[3])
+
+
+@njit(cache=True, nogil=True)
+def site_couplings(g, K, law, Kc):
+    """Per-site couplings ``K_i = K λ*/λ_eff(g_i)``, exactly ``K`` where ``g_i = 1``
+    (:meth:`mdrflash.solver._Context.site_coupling`)."""
+    lam = law[1]
+    for i in range(g.shape[0]):
+        Kc[i] = K if g[i] == 1.0 else K * lam / _lam_eff(g[i], law)
+    return Kc
+
+
+@njit(cache=True, nogil=True)
+def _reset(sites, slot_of, ns):
+    for j in range(ns):
+        slot_of[sites[j]] = -1
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN,
+                 tol_f, zref, span, tol, stall, joint, work, idx):
+    """One round's bookkeeping of the fixed point (:func:`mdrflash.solver._peclet_loop`
+    documents the method; this is its compiled form, shared by both schemes).
+
+    The iterate is ``ga = (g, u)``: the factors the state was solved with and its scaled
+    indentation ``u = 1 + (z0 - zref)/span`` (written to ``ga[n]`` here); its image
+    ``(Gn, U)``: the factors of the state's own contacts and heat and, in ``joint`` rounds
+    (one pass each, not solved for the force), ``U`` from the pass's Newton step
+    ``z0 + (FN - F)/dF`` (``U = u`` otherwise). The history ``Hc, HGc`` holds the last
+    ``count`` iterates and images of the ``ns`` slots (``sites[j]`` the entry of slot ``j``,
+    ``slot_of`` the inverse, -1 for entries that were 1 in every iterate so far): only the
+    entries that ever differed from 1 (the contact sites, a few % of the ring, and ``u``)
+    are kept, so a round costs one comparison per site beyond O(contact sites).
+    ``work`` (2 rows) and ``idx`` are scratch.
+
+    Returns ``(action, residual, count, best, since, ns)``: :data:`CONVERGED` when
+    ``max |Gn - g|/max Gn <= tol`` (and, in joint rounds, the force within ``tol_f``;
+    :data:`SETTLED` when only the factors are),
+    :data:`GIVE_UP` when the factors alternate between two configurations
+    (``max |Gn - G_2|/max Gn <= tol`` with the residual above ``tol``) or after ``stall``
+    rounds without a new smallest residual, else :data:`GO_ON` with the next iterate in
+    ``ga``: the Anderson step of :func:`anderson_push_step` over ``g`` and ``u`` together,
+    or the plain step ``(Gn, U)`` where the mixed one would move less than
+    :data:`STEP_MIN` of the residual (it returns to the iterate)."""
+    n = Gn.shape[0]
+    rows = Hc.shape[1]
+    u = 1.0 + (z0 - zref) / span
+    ga[n] = u
+    U = u
+    if joint and dF != np.inf:
+        if dF > 0.0 and math.isfinite(dF):
+            U = 1.0 + (z0 + (FN - F) / dF - zref) / span
+    # entries joining the history: some value not 1 for the first time (rows of 1 before)
+    for i in range(n + 1):
+        if slot_of[i] < 0:
+            Gi = U if i == n else Gn[i]
+            if Gi != 1.0 or ga[i] != 1.0:
+                slot_of[i] = ns
+                sites[ns] = i
+                for k in range(rows):
+                    Hc[ns, k] = 1.0
+                    HGc[ns, k] = 1.0
+                ns += 1
+    # residuals over the factors (entries outside the history have g = G = 1)
+    top = -np.inf if ns - (1 if slot_of[n] >= 0 else 0) == n else 1.0
+    residual, two_back = _residuals(Gn, ga, HGc, count, sites, ns, n, top)
+    if residual <= tol:
+        if not joint or abs(F - FN) <= tol_f:
+            return CONVERGED, residual, count, best, since, ns
+        return SETTLED, residual, count, best, since, ns
+    if two_back <= tol and residual > tol:
+        return GIVE_UP, residual, count, best, since, ns
+    if residual < best:
+        best = residual
+        since = 0
+    else:
+        since += 1
+        if since >= stall:
+            return GIVE_UP, residual, count, best, since, ns
+    # push (g, G) of every slot, the oldest dropped when full
+    full = count == rows
+    if full:
+        count -= 1
+    nxt = work[0]  # the next values and the images of the slots; idx: slots whose entry
+    img = work[1]  # moved in some iterate
+    m = 0
+    for j in range(ns):
+        i = sites[j]
+        gi = u if i == n else ga[i]
+        Gi = U if i == n else Gn[i]
+        img[j] = Gi
+        nxt[j] = Gi
+        if full:
+            for k in range(count):
+                Hc[j, k] = Hc[j, k + 1]
+                HGc[j, k] = HGc[j, k + 1]
+        Hc[j, count] = gi
+        HGc[j, count] = Gi
+        v = Hc[j, 0]
+        for k in range(count + 1):
+            if Hc[j, k] != v or HGc[j, k] != v:
+                idx[m] = j
+                m += 1
+                break
+    count += 1
+    if count >= 2 and m > 0:
+        _anderson_mix(HGc, Hc, count, idx, m, nxt)
+    # the plain step where the mixed one returns to the iterate
+    step = 0.0
+    size = 0.0
+    for j in range(ns):
+        i = sites[j]
+        gi = u if i == n else ga[i]
+        step = max(step, abs(nxt[j] - gi))
+        size = max(size, abs(img[j] - gi))
+    plain = step < STEP_MIN * size
+    for j in range(ns):
+        ga[sites[j]] = img[j] if plain else nxt[j]
+    return GO_ON, residual, count, best, since, ns
+
+
+@njit(cache=True, nogil=True)
+def _anderson_mix(HGc, Hc, count, idx, m, nxt):
+    """The mixed step over the ``m`` moved rows ``idx`` of a history (``Hc`` the iterates,
+    ``HGc`` their images, ``count`` columns; :func:`anderson_push_step`, :func:`joint_update`):
+    writes ``nxt`` at those rows, or leaves the plain values there where the step is not
+    finite or not positive."""
     ncol = count - 1
     dF = np.empty((m, ncol))
     dG = np.empty((m, ncol))
     fk = np.empty(m)
     limit = 0.0
     last = count - 1
-    for j in range(m):
-        i = idx[j]
+    for jj in range(m):
+        j = idx[jj]
         for k in range(ncol):
-            dF[j, k] = (HG[i, k + 1] - Hg[i, k + 1]) - (HG[i, k] - Hg[i, k])
-            dG[j, k] = HG[i, k + 1] - HG[i, k]
-        fk[j] = HG[i, last] - Hg[i, last]
-        limit = max(limit, abs(fk[j]))
+            dF[jj, k] = (HGc[j, k + 1] - Hc[j, k + 1]) - (HGc[j, k] - Hc[j, k])
+            dG[jj, k] = HGc[j, k + 1] - HGc[j, k]
+        fk[jj] = HGc[j, last] - Hc[j, last]
+        limit = max(limit, abs(fk[jj]))
     gamma = _least_squares(dF, fk)
     corr = np.zeros(m)
     size = 0.0
-    for j in range(m):
+    for jj in range(m):
         for k in range(ncol):
-            corr[j] += dG[j, k] * gamma[k]
-        size = max(size, abs(corr[j]))
+            corr[jj] += dG[jj, k] * gamma[k]
+        size = max(size, abs(corr[jj]))
     scale = limit / size if size > limit > 0.0 else 1.0
-    for j in range(m):
-        s = HG[idx[j], last] - corr[j] * scale
-        if not (math.isfinite(s) and s > 0.0):
-            for jj in range(j):
-                out[idx[jj]] = G[idx[jj]]
-            return count
-        out[idx[j]] = s
-    return count
+    for jj in range(m):
+        v = HGc[idx[jj], last] - corr[jj] * scale
+        if not (math.isfinite(v) and v > 0.0):
+            return
+        corr[jj] = v
+    for jj in range(m):
+        nxt[idx[jj]] = corr[jj]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _status_ok(st):
+    return st == _kp.ST_OK or st == _kp.ST_JUMP or st == _kp.ST_THERMAL_JUMP
+
+
+@njit(cache=True, nogil=True)
+def _apply(ga, g, sites, ns, n, K, law, Kc):
+    """The factors of the new iterate and their couplings (only history entries change)."""
+    lam = law[1]
+    for j in range(ns):
+        i = sites[j]
+        if i < n:
+            g[i] = ga[i]
+            Kc[i] = K if g[i] == 1.0 else K * lam / _lam_eff(g[i], law)
+
+
+@njit(cache=True, nogil=True)
+def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_save, ga, g,
+                sites, ns, K, law, Kc):
+    """What a row does after :func:`joint_update`: returns ``(stop, done, joint, count,
+    best, since, z0)``; with ``stop`` False the next round's factors and couplings are set
+    (``g``, ``Kc``) and ``joint`` says whether it is one pass or a force-controlled
+    re-solve (from ``z0`` and ``th``)."""
+    if action == CONVERGED:
+        return True, True, joint, count, best, since, z0
+    if action == SETTLED:
+        # the factors have settled, the force of the joint pass not: solve it under force
+        # control with them (right after the start from the start's indentation and warm
+        # start, so that factors of 1 give the Winkler state bit for bit)
+        if nround == 0:
+            th[:] = th_save
+            z0 = z_start
+        return False, False, False, count, best, since, z0
+    if action == GIVE_UP:
+        if not joint:
+            return True, False, joint, count, best, since, z0
+        # the joint rounds do not settle (near the tolerance: the noise of the factors of
+        # states not solved for the force; or a contact configuration that flips with the
+        # indentation): go on with force-controlled re-solves, with a fresh history
+        return False, False, False, 0, np.inf, 0, z0
+    _apply(ga, g, sites, ns, g.shape[0], K, law, Kc)
+    return False, False, joint, count, best, since, z0
+
+
+@njit(cache=True, nogil=True)
+def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f,
+             zref, span, tol, stall, joint, work, idx, nround, z_start, th, th_save, g, K, law,
+             Kc):
+    """:func:`joint_update` then :func:`_next_round`: ``(stop, done, joint, count, best,
+    since, z0, ns, residual)``."""
+    action, residual, count, best, since, ns = joint_update(
+        ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f, zref,
+        span, tol, stall, joint, work, idx)
+    stop, done, joint, count, best, since, z0 = _next_round(
+        action, joint, nround, count, best, since, z0, z_start, th, th_save, ga, g, sites, ns,
+        K, law, Kc)
+    return stop, done, joint, count, best, since, z0, ns, residual
+
+
+@njit(cache=True, nogil=True)
+def _store(out, bad, Pres, rounds, r, z0, F, Fx, third, passes, st, done, b, residual,
+           nround):
+    """A row's result: ``out[r] = (z0, F, Fx, third, passes, status)`` (status
+    ``ST_MAXIT`` where the fixed point did not end), its site, residual and rounds."""
+    out[r, 0] = z0
+    out[r, 1] = F
+    out[r, 2] = Fx
+    out[r, 3] = third
+    out[r, 4] = passes
+    out[r, 5] = st if done else _kp.ST_MAXIT
+    bad[r] = b
+    Pres[r] = residual
+    rounds[r] = nround
+
+
+@njit(cache=True, nogil=True)
+def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit, tau0, dt,
+                      dissipated, cth, th_max, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+                      pe_max, law, T0, tol, max_rounds, depth, stall, W, S, Fo, C, Theta, out,
+                      bad, G, Pres, rounds):
+    """Péclet-aware coupled rows of the paper scheme, in one compiled call.
+
+    On entry ``W, Fo, C`` and ``out`` hold each row's isothermal state; per row: one
+    thermal pass at its indentation with the factors 1 (warm start
+    :func:`mdrflash.kernels.warm_start`), then the fixed point (:func:`joint_update`; the
+    heat of a state is ``p = (θ - 1) 2 dx λ_eff(g) T0``): joint rounds of one
+    :func:`mdrflash.kernels.thermal_pass` each (factors and indentation updated together)
+    while those passes are consistent, force-controlled re-solves
+    (:func:`mdrflash.kernels.solve_force_thermal`) from the first that is not (and from the
+    start where its pass is not). On exit the arrays hold the states, ``G[r]`` the factors,
+    ``Pres[r]`` the residual, ``rounds[r]`` the rounds. Returns ``(-1, 0)``, or ``(r, Pe)``
+    for the first row with a contact's Péclet number above ``pe_max`` (the rows from ``r``
+    on are then not solved)."""
+    nr, n = Z.shape
+    empty = np.empty(0)
+    no_part = np.empty((0, 2))
+    Kc = np.full(n, K)
+    p = np.empty(n)
+    ga = np.ones(n + 1)
+    Hc = np.empty((n + 1, depth + 1))
+    HGc = np.empty((n + 1, depth + 1))
+    sites = np.empty(n + 1, dtype=np.int64)
+    slot_of = np.full(n + 1, -1, dtype=np.int64)
+    work = np.empty((2, n + 1))
+    idx = np.empty(n + 1, dtype=np.int64)
+    Gn = np.empty(n)
+    th_save = np.empty(n)
+    lam1 = _lam_eff(1.0, law)
+    ns = 0
+    for r in range(nr):
+        z = Z[r]
+        w = W[r]
+        s = S[r]
+        f = Fo[r]
+        c = C[r]
+        th = Theta[r]
+        g = G[r]
+        for j in range(ns):  # the previous row's history entries back to 1
+            i = sites[j]
+            ga[i] = 1.0
+            if i < n:
+                Kc[i] = K
+        ns = _reset(sites, slot_of, ns)
+        g[:] = 1.0
+        _kp.warm_start(w, f, c, tau0, k, dt, dissipated, cth, th_max, th)
+        z0 = out[r, 0]
+        z_start = z0
+        th_save[:] = th
+        F, dF, Fx, ncl, st, b, _, _ = _kp.thermal_pass(z, slopes[r], z0, ms[r], k, trap, x0,
+                                                       vl, K, empty, paper, th, w, s, f, c)
+        passes = 1
+        joint = st == 0
+        if not joint:
+            th[:] = th_save
+            z0, F, Fx, ncl, extra, st, b = _kp.solve_force_thermal(
+                z, slopes[r], ms[r], k, trap, x0, vl, K, empty, paper, FN[r], out[r, 0], rtol,
+                maxit, th, w, s, f, c)
+            passes += extra
+            joint = st == _kp.ST_OK
+            dF = np.inf
+        passes += out[r, 4]
+        count, best, since, residual, nround, done = 0, np.inf, 0, np.nan, 0, False
+        zref = z0
+        span = z[ms[r]] - np.min(z)
+        for _ in range(max_rounds):
+            if not _status_ok(st):
+                done = True
+                break
+            for i in range(n):
+                lam_i = lam1 if g[i] == 1.0 else _lam_eff(g[i], law)
+                p[i] = (th[i] - 1.0) * (2.0 * dx * lam_i) * T0
+            top = site_factors(c, p, no_part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+                               pe_max, 0.0, Gn)
+            if top > pe_max:
+                return r, top
+            stop, done, joint, count, best, since, z0, ns, residual = _advance(
+                ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
+                rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
+                th_save, g, K, law, Kc)
+            if stop:
+                break
+            nround += 1
+            if joint:
+                z_try = zref + (ga[n] - 1.0) * span
+                th_save[:] = th
+                Fj, dFj, Fxj, nj, stj, bj, _, _ = _kp.thermal_pass(
+                    z, slopes[r], z_try, ms[r], k, trap, x0, vl, K, Kc, paper, th, w, s, f,
+                    c)
+                passes += 1
+                if stj == 0:
+                    z0, F, dF, Fx, ncl, st, b = z_try, Fj, dFj, Fxj, nj, 0, bj
+                    continue
+                th[:] = th_save
+                joint = False  # from here the rounds are force-controlled re-solves
+            z0, F, Fx, ncl, extra, st, b = _kp.solve_force_thermal(
+                z, slopes[r], ms[r], k, trap, x0, vl, K, Kc, paper, FN[r], z0, rtol, maxit,
+                th, w, s, f, c)
+            passes += extra
+        _store(out, bad, Pres, rounds, r, z0, F, Fx, ncl, passes, st, done, b, residual,
+               nround)
+    return -1, 0.0
+
+
+@njit(cache=True, nogil=True)
+def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rtol, maxit,
+                          th_min, th_max, pscale, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+                          pe_max, ramp, law, tol, max_rounds, depth, stall, W, Fo, C, Lo, Po,
+                          So, Theta, out, bad, G, Pres, rounds):
+    """Péclet-aware coupled rows of the continuum scheme, in one compiled call.
+
+    Per row: the isothermal state as in
+    :func:`mdrflash.kernels_continuum.solve_force_thermal_batch` (to ``rtol_start``, then one
+    more step of that search), the factors of its contacts and heat, one thermal pass with
+    them at the new indentation from the warm start ``θ = clip(1 + K_i P, th_min, th_max)``
+    of the isothermal powers, then the fixed point as in
+    :func:`peclet_rows_paper` (heat ``pscale P``, contact parts ``S dx``, passes
+    :func:`mdrflash.kernels_continuum.thermal_pass`, re-solves
+    :func:`mdrflash.kernels_continuum.solve_force_thermal`). Outputs and return value as
+    there."""
+    nr, n = Z.shape
+    s = np.empty(n)
+    Kc = np.empty(n)
+    p = np.empty(n)
+    part = np.empty((n, 2))
+    ga = np.ones(n + 1)
+    Hc = np.empty((n + 1, depth + 1))
+    HGc = np.empty((n + 1, depth + 1))
+    sites = np.empty(n + 1, dtype=np.int64)
+    slot_of = np.full(n + 1, -1, dtype=np.int64)
+    work = np.empty((2, n + 1))
+    idx = np.empty(n + 1, dtype=np.int64)
+    Gn = np.empty(n)
+    th_save = np.empty(n)
+    ns = 0
+    for r in range(nr):
+        z = Z[r]
+        w = W[r]
+        f = Fo[r]
+        c = C[r]
+        L = Lo[r]
+        P = Po[r]
+        Sr = So[r]
+        th = Theta[r]
+        g = G[r]
+        ns = _reset(sites, slot_of, ns)
+        m = ms[r]
+        z0, F, _, passes0, _ = _kc.solve_force(z, slopes[r], m, t0, k, FN[r], rtol_start, maxit)
+        F, dF, _, _, _ = _kc.ring_pass(z, slopes[r], z0, m, t0, k, w, f, c, L, P, Sr, paper)
+        if F != FN[r]:
+            z0 = _kc._next_z0_power(z0, F, dF, FN[r], -z[m], -z[m], 0.0, np.inf, np.inf, np.inf)
+        for i in range(n):
+            p[i] = pscale * P[i]
+            part[i, 0] = Sr[i, 0] * dx
+            part[i, 1] = Sr[i, 1] * dx
+        top = site_factors(c, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max,
+                           ramp, g)
+        if top > pe_max:
+            return r, top
+        site_couplings(g, K, law, Kc)
+        for i in range(n):
+            ga[i] = g[i]
+            th[i] = min(max(1.0 + Kc[i] * P[i], th_min), th_max)
+        ga[n] = 1.0
+        z_start = z0
+        th_save[:] = th
+        F, dF, Fx, Et, st, b = _kc.thermal_pass(z, slopes[r], z0, m, k, t0, vl, K, Kc, paper,
+                                                th, w, s, f, c, L, P, Sr)
+        passes = 1
+        joint = st == 0
+        if not joint:
+            th[:] = th_save
+            z0, F, Fx, Et, extra, st, b = _kc.solve_force_thermal(
+                z, slopes[r], m, k, t0, vl, K, Kc, paper, FN[r], z_start, rtol, maxit, th, w,
+                s, f, c, L, P, Sr)
+            passes += extra
+            joint = st == _kp.ST_OK
+            dF = np.inf
+        passes += passes0
+        count, best, since, residual, nround, done = 0, np.inf, 0, np.nan, 0, False
+        zref = z0
+        span = z[ms[r]] - np.min(z)
+        for _ in range(max_rounds):
+            if not _status_ok(st):
+                done = True
+                break
+            for i in range(n):
+                p[i] = pscale * P[i]
+                part[i, 0] = Sr[i, 0] * dx
+                part[i, 1] = Sr[i, 1] * dx
+            top = site_factors(c, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+                               pe_max, ramp, Gn)
+            if top > pe_max:
+                return r, top
+            stop, done, joint, count, best, since, z0, ns, residual = _advance(
+                ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
+                rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
+                th_save, g, K, law, Kc)
+            if stop:
+                break
+            nround += 1
+            if joint:
+                z_try = zref + (ga[n] - 1.0) * span
+                th_save[:] = th
+                Fj, dFj, Fxj, Ej, stj, bj = _kc.thermal_pass(
+                    z, slopes[r], z_try, ms[r], k, t0, vl, K, Kc, paper, th, w, s, f, c, L,
+                    P, Sr)
+                passes += 1
+                if stj == 0:
+                    z0, F, dF, Fx, Et, st, b = z_try, Fj, dFj, Fxj, Ej, 0, bj
+                    continue
+                th[:] = th_save
+                joint = False  # from here the rounds are force-controlled re-solves
+            z0, F, Fx, Et, extra, st, b = _kc.solve_force_thermal(
+                z, slopes[r], ms[r], k, t0, vl, K, Kc, paper, FN[r], z0, rtol, maxit, th, w,
+                s, f, c, L, P, Sr)
+            passes += extra
+        _store(out, bad, Pres, rounds, r, z0, F, Fx, Et, passes, st, done, b, residual,
+               nround)
+    return -1, 0.0

@@ -245,6 +245,21 @@ class Material:
             out = 1.0 / (1.0 / (g * self.lambda_elastomer) + 1.0 / self.lambda_rigid)
         return float(out) if out.ndim == 0 else out
 
+    def conductivity_law_tuple(self):
+        """Kernel tuple ``(mode, λ*, λ_elastomer, λ_rigid)`` of :meth:`contact_conductivity`
+        (mode 0: ``g λ*``, 1: parallel, 2: series; NaN for an absent conductivity), for
+        :func:`mdrflash.kernels_peclet.site_couplings`."""
+        nan = float("nan")
+        if self.lambda_star is None:
+            raise ParameterError("contact_conductivity needs a conductivity (lambda_star or "
+                                 "lambda_elastomer)")
+        if self.lambda_elastomer is None:
+            return (0.0, float(self.lambda_star), nan, nan)
+        mode = 1.0 if self.partition == "parallel" else 2.0
+        return (mode, float(self.lambda_star), float(self.lambda_elastomer),
+                float(self.lambda_rigid))
+
+
 def activation_law_tuple(activation):
     """Kernel tuple (:meth:`Material.viscosity_law_tuple`) of the activation law with
     ``Ũ = activation``."""

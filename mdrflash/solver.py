@@ -45,6 +45,10 @@ PECLET_TOL = 1e-9
 #: without a new smallest residual after which the fixed point is given up
 PECLET_DEPTH = 3
 PECLET_STALL = 8
+#: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
+#: (:func:`mdrflash.kernels_peclet.peclet_rows_paper` / ``peclet_rows_continuum``); False runs
+#: the plain-Python loop :func:`_peclet_loop` (the reference the tests compare it with)
+PECLET_COMPILED = True
 
 
 @dataclass
@@ -126,6 +130,10 @@ class SlideResult:
         Coupled solves with ``conductance="peclet"``: ``max |G - g|/max G``, G the factors of
         the returned state's own contacts and heat (at most ``PECLET_TOL`` = 1e-9 when
         converged); NaN otherwise.
+    peclet_rounds : int
+        Coupled solves with ``conductance="peclet"``: the rounds of the fixed point after
+        the start (one thermal pass each while they are joint, a force-controlled re-solve
+        after; docs: model/heat-3d, "Cost of the fixed point"); 0 otherwise.
     """
 
     mu: float
@@ -170,6 +178,7 @@ class SlideResult:
     conductance: str = "winkler"
     peclet_factor: np.ndarray | None = field(default=None, repr=False)
     peclet_residual: float = float("nan")
+    peclet_rounds: int = 0
 
     def save(self, path):
         """Write this state to ``path`` (``.npz``): :func:`mdrflash.save_state`."""
@@ -431,6 +440,7 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     Inv = np.full((nr, n if ctx.peclet else 1), 1.0 / (2.0 * lam * ctx.dx) if temps else 0.0)
     G = np.ones((nr, n)) if ctx.peclet else None
     Pres = np.full(nr, np.nan)
+    rounds = np.zeros(nr, dtype=np.int64)
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
     if FN is not None and not ctx.thermal and not ctx.peclet:
@@ -450,7 +460,12 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                 kernels.ring_state(rows[r], z0_given, ms[r], e, tdt, ctx.k, ctx.trap, W[r],
                                    Fo[r], C[r])
                 out[r] = (z0_given, F, Fx, ncl, 1, kernels.ST_OK)
-        if ctx.thermal:
+        if ctx.thermal and ctx.peclet and FN is not None and PECLET_COMPILED:
+            # the whole fixed point of every row in one compiled call
+            Pres[:], rounds[:] = _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C,
+                                                     Theta, out, bad, G)
+            Inv[:] = 1.0 / ctx.site_conductance(G)
+        elif ctx.thermal:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
                 # (a Péclet row starts from the Winkler state: starting from the factors of
@@ -467,9 +482,9 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                     def heat(g, r=r):  # a self-consistent state: p = (θ - 1) C T0
                         return (Theta[r] - 1.0) * ctx.site_conductance(g) * mat.T0
 
-                    out[r], bad[r], g, Pres[r] = _peclet_loop(ctx, resolve, heat, C[r],
-                                                              lambda: None, out[r], bad[r],
-                                                              np.ones(rows.shape[1]))
+                    out[r], bad[r], g, Pres[r], rounds[r] = _peclet_loop(
+                        ctx, resolve, heat, C[r], lambda: None, out[r], bad[r],
+                        np.ones(rows.shape[1]))
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
         kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0, vl, ctx.k,
@@ -484,9 +499,65 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     def arrays(r):
         return dict(w=W[r], f=Fo[r], contact=C[r], p=Pw[r], tau=Tau[r],
                     T=Tt[r] if temps else None, peclet_factor=None if G is None else G[r],
-                    peclet_residual=float(Pres[r]))
+                    peclet_residual=float(Pres[r]), peclet_rounds=int(rounds[r]))
 
     return _finish(ctx, rows, FN, out[:, 0], obs, table, arrays)
+
+
+def _peclet_kernel_args(ctx):
+    """Arguments shared by the compiled Péclet fixed points: the factor table, its grid and
+    the bounds of :func:`mdrflash.conduction.site_peclet_factors`."""
+    from . import conduction
+    _, lnpe, dyn = conduction._peclet_table()
+    mat = ctx.material
+    return (ctx.dx, ctx.v0, mat.diffusivity, float(lnpe[0]), float(lnpe[1] - lnpe[0]), dyn,
+            conduction.SIGNED_HEAT_MIN, conduction.PECLET_CHAIN_MAX)
+
+
+def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad, G):
+    """Péclet-aware coupled rows of the paper scheme from their isothermal states (in ``W,
+    Fo, C, out``): :func:`mdrflash.kernels_peclet.peclet_rows_paper`. Returns the residuals
+    and the rounds per row; refuses a contact Péclet number above the table's range."""
+    from . import conduction
+    from .kernels_peclet import peclet_rows_paper
+    mat = ctx.material
+    nr = rows.shape[0]
+    Pres = np.full(nr, np.nan)
+    rounds = np.zeros(nr, dtype=np.int64)
+    r_bad, pe = peclet_rows_paper(
+        rows, slopes, ms, ctx.k, ctx.trap, 1.0 / ctx.vbar, mat.viscosity_law_tuple(),
+        ctx.coupling, ctx.power == "paper", FN, ctx.rtol, MAX_PASSES, ctx.tau0, ctx.dt,
+        ctx.power == "dissipated", 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0),
+        _warm_start_max(mat), *_peclet_kernel_args(ctx), mat.conductivity_law_tuple(), mat.T0,
+        PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, W, S, Fo, C, Theta, out, bad, G,
+        Pres, rounds)
+    if r_bad >= 0:
+        conduction.check_chain_peclet(pe)
+    return Pres, rounds
+
+
+def _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo, Po, So, Theta, out, bad,
+                            G):
+    """Péclet-aware coupled rows of the continuum scheme, isothermal start included (to
+    :data:`WARM_START_RTOL`, one more step of that search, as the Winkler batch):
+    :func:`mdrflash.kernels_peclet.peclet_rows_continuum`. Returns the residuals and the
+    rounds per row; refuses a contact Péclet number above the table's range."""
+    from . import conduction
+    from .kernels_peclet import peclet_rows_continuum
+    mat = ctx.material
+    nr = rows.shape[0]
+    vl = mat.viscosity_law_tuple()
+    Pres = np.full(nr, np.nan)
+    rounds = np.zeros(nr, dtype=np.int64)
+    r_bad, pe = peclet_rows_continuum(
+        rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling, ctx.power == "paper", FN,
+        max(ctx.rtol, WARM_START_RTOL), ctx.rtol, MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat),
+        ctx.k / ctx.dt, *_peclet_kernel_args(ctx), conduction.PARTIAL_RAMP,
+        mat.conductivity_law_tuple(), PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, W,
+        Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds)
+    if r_bad >= 0:
+        conduction.check_chain_peclet(pe)
+    return Pres, rounds
 
 
 def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
@@ -553,7 +624,11 @@ def _site_factors(ctx, contact, p, part):
 
 
 def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
-    """Fixed point of the Péclet-aware conductance for one coupled row.
+    """Fixed point of the Péclet-aware conductance for one coupled row, in plain Python with
+    a force-controlled re-solve every round: the reference of the compiled fixed point
+    (:func:`mdrflash.kernels_peclet.peclet_rows_paper`, ``peclet_rows_continuum``, which
+    force-controlled rows use; ``PECLET_COMPILED = False`` selects this one) and the solver
+    of rows at a given indentation.
 
     ``heat(g)`` gives the site powers [W] of the current state (solved with factors ``g``),
     ``contact``/``part()`` its contacts, ``resolve(Kc, out_row)`` re-solves the row with the
@@ -583,13 +658,14 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     count = 0
     best, since = np.inf, 0
     residual = np.nan
+    rounds = 0
     for _ in range(PECLET_MAXIT):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
-            return out_row, bad, g, residual
+            return out_row, bad, g, residual, rounds
         g_new = _site_factors(ctx, contact, heat(g), part())
         residual, two_back = round_residuals(HG, count, g, g_new)
         if residual <= PECLET_TOL:
-            return out_row, bad, g, residual
+            return out_row, bad, g, residual, rounds
         if two_back <= PECLET_TOL:
             break  # G alternates between two contact configurations: no fixed point between them
         if residual < best:
@@ -600,9 +676,10 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
                 break  # no progress: the mixing hops between discrete contact configurations
         g, count = _anderson_step(Hg, HG, cand, count, g, g_new)
         out_row, bad = resolve(ctx.site_coupling(g), out_row)
+        rounds += 1
     out_row = np.array(out_row, dtype=float)
     out_row[5] = kernels.ST_MAXIT
-    return out_row, bad, g, residual
+    return out_row, bad, g, residual, rounds
 
 
 def _peclet_isothermal(ctx, Pw, C, parts, Tt, summ, Inv, cols, G):
@@ -775,6 +852,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                   1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0)
     G = np.ones((nr, n)) if ctx.peclet else None
     Pres = np.full(nr, np.nan)
+    rounds = np.zeros(nr, dtype=np.int64)
     vl = mat.viscosity_law_tuple()
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
@@ -791,6 +869,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                                      vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
     else:
         coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
+        peclet_batch = ctx.thermal and FN is not None and ctx.peclet and PECLET_COMPILED
         if coupled_batch:
             # the common coupled case: isothermal start and thermal solve of every row in one
             # compiled call (the isothermal state is only the start: WARM_START_RTOL)
@@ -799,6 +878,12 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                                          MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat), Theta,
                                          W, Fo, C, Lo, Po, So, out, bad, ctx.dx, ctx.tau0,
                                          pscale, Inv[0], mat.T0, Tau, Pw, Tt, summ)
+        elif peclet_batch:
+            # Péclet-aware coupled rows: the same isothermal start, then the whole fixed point
+            # of the factors, in one compiled call
+            Pres[:], rounds[:] = _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo,
+                                                         Po, So, Theta, out, bad, G)
+            Inv[:] = 1.0 / ctx.site_conductance(G)
         elif FN is not None:
             # a coupled row's isothermal state is only its thermal search's start: solved to
             # WARM_START_RTOL, the thermal search (to rtol) takes over from there
@@ -810,7 +895,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                 F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
                                                 W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
                 out[r] = (z0_given, F, Fx, Et, 1, st)
-        if ctx.thermal and not coupled_batch:
+        if ctx.thermal and not coupled_batch and not peclet_batch:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
                 if not ctx.peclet:
@@ -833,7 +918,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                             rows[r], slopes[r], ms[r], prev, fr, ctx, W[r], Fo[r], C[r], Lo[r],
                             Po[r], So[r], Inv[r, :1], Theta[r], Kc=Kc)
 
-                    out[r], bad[r], g, Pres[r] = _peclet_loop(
+                    out[r], bad[r], g, Pres[r], rounds[r] = _peclet_loop(
                         ctx, resolve, lambda g, r=r: pscale * Po[r], C[r],
                         lambda r=r: So[r] * ctx.dx, out[r], bad[r], g0)
                     G[r] = g
@@ -850,7 +935,8 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     def arrays(r):
         return dict(w=W[r], f=Fo[r], contact=C[r], p=Pw[r], tau=Tau[r],
                     T=Tt[r] if temps else None, contact_part=So[r], contact_measure=Lo[r],
-                    peclet_factor=None if G is None else G[r], peclet_residual=float(Pres[r]))
+                    peclet_factor=None if G is None else G[r], peclet_residual=float(Pres[r]),
+                    peclet_rounds=int(rounds[r]))
 
     return _finish(ctx, rows, FN, out[:, 0], obs, table, arrays)
 
