@@ -458,13 +458,18 @@ def _lam_eff(g, law):
     return 1.0 / (1.0 / (g * law[2]) + 1.0 / law[3])
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _coupling(gi, K, law):
+    """``K λ*/λ_eff(g)``, exactly ``K`` where ``g = 1``."""
+    return K if gi == 1.0 else K * law[1] / _lam_eff(gi, law)
+
+
 @njit(cache=True, nogil=True)
 def site_couplings(g, K, law, Kc):
     """Per-site couplings ``K_i = K λ*/λ_eff(g_i)``, exactly ``K`` where ``g_i = 1``
     (:meth:`mdrflash.solver._Context.site_coupling`)."""
-    lam = law[1]
     for i in range(g.shape[0]):
-        Kc[i] = K if g[i] == 1.0 else K * lam / _lam_eff(g[i], law)
+        Kc[i] = _coupling(g[i], K, law)
     return Kc
 
 
@@ -622,12 +627,11 @@ def _status_ok(st):
 @njit(cache=True, nogil=True)
 def _apply(ga, g, sites, ns, n, K, law, Kc):
     """The factors of the new iterate and their couplings (only history entries change)."""
-    lam = law[1]
     for j in range(ns):
         i = sites[j]
         if i < n:
             g[i] = ga[i]
-            Kc[i] = K if g[i] == 1.0 else K * lam / _lam_eff(g[i], law)
+            Kc[i] = _coupling(g[i], K, law)
 
 
 @njit(cache=True, nogil=True)
@@ -797,6 +801,15 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     return -1, 0.0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _heat_parts(P, S, pscale, dx, p, part):
+    """A continuum state's site powers ``p = pscale P`` [W] and contact parts ``S dx`` [m]."""
+    for i in range(P.shape[0]):
+        p[i] = pscale * P[i]
+        part[i, 0] = S[i, 0] * dx
+        part[i, 1] = S[i, 1] * dx
+
+
 @njit(cache=True, nogil=True)
 def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rtol, maxit,
                           th_min, th_max, pscale, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
@@ -844,10 +857,7 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
         F, dF, _, _, _ = _kc.ring_pass(z, slopes[r], z0, m, t0, k, w, f, c, L, P, Sr, paper)
         if F != FN[r]:
             z0 = _kc._next_z0_power(z0, F, dF, FN[r], -z[m], -z[m], 0.0, np.inf, np.inf, np.inf)
-        for i in range(n):
-            p[i] = pscale * P[i]
-            part[i, 0] = Sr[i, 0] * dx
-            part[i, 1] = Sr[i, 1] * dx
+        _heat_parts(P, Sr, pscale, dx, p, part)
         top = site_factors(c, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max,
                            ramp, g)
         if top > pe_max:
@@ -879,10 +889,7 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
             if not _status_ok(st):
                 done = True
                 break
-            for i in range(n):
-                p[i] = pscale * P[i]
-                part[i, 0] = Sr[i, 0] * dx
-                part[i, 1] = Sr[i, 1] * dx
+            _heat_parts(P, Sr, pscale, dx, p, part)
             top = site_factors(c, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
                                pe_max, ramp, Gn)
             if top > pe_max:
