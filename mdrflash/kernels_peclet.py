@@ -474,10 +474,26 @@ def site_couplings(g, K, law, Kc):
 
 
 @njit(cache=True, nogil=True)
-def _reset(sites, slot_of, ns):
+def _reset(sites, slot_of, ns, ga, Kc, K):
+    """Empty the history of the previous row: its entries back to 1 in ``ga`` (coupling
+    ``K``), no slots. Returns the new slot count, 0."""
+    n = Kc.shape[0]
     for j in range(ns):
-        slot_of[sites[j]] = -1
+        i = sites[j]
+        slot_of[i] = -1
+        ga[i] = 1.0
+        if i < n:
+            Kc[i] = K
     return 0
+
+
+@njit(cache=True, nogil=True)
+def _workspace(n, depth):
+    """Work arrays of the fixed point of a batch of rows: ``(ga, Hc, HGc, sites, slot_of,
+    work, idx, Gn, th_save)`` (:func:`joint_update`)."""
+    return (np.ones(n + 1), np.empty((n + 1, depth + 1)), np.empty((n + 1, depth + 1)),
+            np.empty(n + 1, dtype=np.int64), np.full(n + 1, -1, dtype=np.int64),
+            np.empty((2, n + 1)), np.empty(n + 1, dtype=np.int64), np.empty(n), np.empty(n))
 
 
 @njit(cache=True, nogil=True)
@@ -716,15 +732,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     no_part = np.empty((0, 2))
     Kc = np.full(n, K)
     p = np.empty(n)
-    ga = np.ones(n + 1)
-    Hc = np.empty((n + 1, depth + 1))
-    HGc = np.empty((n + 1, depth + 1))
-    sites = np.empty(n + 1, dtype=np.int64)
-    slot_of = np.full(n + 1, -1, dtype=np.int64)
-    work = np.empty((2, n + 1))
-    idx = np.empty(n + 1, dtype=np.int64)
-    Gn = np.empty(n)
-    th_save = np.empty(n)
+    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
     lam1 = _lam_eff(1.0, law)
     ns = 0
     for r in range(nr):
@@ -735,12 +743,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
         c = C[r]
         th = Theta[r]
         g = G[r]
-        for j in range(ns):  # the previous row's history entries back to 1
-            i = sites[j]
-            ga[i] = 1.0
-            if i < n:
-                Kc[i] = K
-        ns = _reset(sites, slot_of, ns)
+        ns = _reset(sites, slot_of, ns, ga, Kc, K)
         g[:] = 1.0
         _kp.warm_start(w, f, c, tau0, k, dt, dissipated, cth, th_max, th)
         z0 = out[r, 0]
@@ -831,15 +834,7 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
     Kc = np.empty(n)
     p = np.empty(n)
     part = np.empty((n, 2))
-    ga = np.ones(n + 1)
-    Hc = np.empty((n + 1, depth + 1))
-    HGc = np.empty((n + 1, depth + 1))
-    sites = np.empty(n + 1, dtype=np.int64)
-    slot_of = np.full(n + 1, -1, dtype=np.int64)
-    work = np.empty((2, n + 1))
-    idx = np.empty(n + 1, dtype=np.int64)
-    Gn = np.empty(n)
-    th_save = np.empty(n)
+    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
     ns = 0
     for r in range(nr):
         z = Z[r]
@@ -851,7 +846,7 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
         Sr = So[r]
         th = Theta[r]
         g = G[r]
-        ns = _reset(sites, slot_of, ns)
+        ns = _reset(sites, slot_of, ns, ga, Kc, K)
         m = ms[r]
         z0, F, _, passes0, _ = _kc.solve_force(z, slopes[r], m, t0, k, FN[r], rtol_start, maxit)
         F, dF, _, _, _ = _kc.ring_pass(z, slopes[r], z0, m, t0, k, w, f, c, L, P, Sr, paper)
