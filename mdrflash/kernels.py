@@ -923,8 +923,71 @@ def _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, zc, zi, probe, know
 
 
 @njit(cache=True, nogil=True)
+def _hinted_jump(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, rtol, theta, w, s, f, c,
+                 edges):
+    """Re-check of a thermal force jump from the window edges of a previous solve of the
+    same row with slightly different couplings (``edges = (z_a, z_ai, z_b, z_bi, z_p)``,
+    :func:`solve_force_thermal`): the lower edge holds if ``z_a`` is still self-consistent
+    below the target and ``z_ai`` still is not; the upper one if ``z_b`` is self-consistent
+    at or above the target and ``z_bi`` is not, or, where the previous search pruned it
+    (``z_b = inf``), if the inconsistent pass at ``z_p`` still exceeds the target by more
+    than the lower edge falls short. Then the nearer edge is the answer to the precision of
+    the previous brackets, in 3-5 passes instead of a new search (~30). Passes are ordered
+    so that the returned state is the last one evaluated where possible.
+
+    Returns ``(ok, z0, F, Fx, n_clipped, passes, bad_site)``; ``ok`` False where an edge
+    moved out of its bracket (the caller then searches afresh)."""
+    za, zai, zb, zbi, zp = edges[0], edges[1], edges[2], edges[3], edges[4]
+    upper = math.isfinite(zb)
+    if not upper and not math.isfinite(zp):
+        return False, za, 0.0, 0.0, 0, 0, -1  # the previous search left the upper edge open
+    tol = rtol * FN
+    passes = 0
+    Fp = np.inf
+    r = thermal_pass(z, slope, zai, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c)
+    passes += 1
+    if r[4] != ST_INCONSISTENT:
+        return False, za, 0.0, 0.0, 0, passes, -1
+    bad = r[5]
+    if upper:
+        r = thermal_pass(z, slope, zbi, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f,
+                         c)
+        passes += 1
+        if r[4] != ST_INCONSISTENT:
+            return False, za, 0.0, 0.0, 0, passes, bad
+        rb = thermal_pass(z, slope, zb, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f,
+                          c)
+        passes += 1
+        Fb = rb[0]
+        if rb[4] != 0 or Fb < FN + tol:
+            return False, za, 0.0, 0.0, 0, passes, bad
+    else:
+        rp = thermal_pass(z, slope, zp, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f,
+                          c)
+        passes += 1
+        if rp[4] != ST_INCONSISTENT:
+            return False, za, 0.0, 0.0, 0, passes, bad
+        Fp = rp[0]
+        Fb = np.inf
+    ra = thermal_pass(z, slope, za, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c)
+    passes += 1
+    Fa = ra[0]
+    if ra[4] != 0 or Fa > FN - tol:
+        return False, za, 0.0, 0.0, 0, passes, bad
+    if not upper and Fp < FN + (FN - Fa):
+        return False, za, 0.0, 0.0, 0, passes, bad  # the pruned upper edge may be nearer now
+    if abs(Fa - FN) <= abs(Fb - FN):
+        return True, za, Fa, ra[2], ra[3], passes, bad
+    rb = thermal_pass(z, slope, zb, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w, s, f, c)
+    passes += 1
+    if rb[4] != 0:
+        return False, za, 0.0, 0.0, 0, passes, bad
+    return True, zb, rb[0], rb[2], rb[3], passes, bad
+
+
+@njit(cache=True, nogil=True)
 def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_start, rtol,
-                        maxit, theta, w, s, f, c):
+                        maxit, theta, w, s, f, c, edges):
     """Force control of the self-consistent thermal state.
 
     Bracketed, safeguarded Newton on ``z0`` with the exact total slope of the thermal pass,
@@ -939,8 +1002,38 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z
     passes included): the upper edge is not searched further once a pass below it exceeds
     the target by more than the lower edge falls short.
 
+    ``edges`` (5 values, or empty: not used) records the window of a thermal force jump:
+    ``(z_a, z_ai, z_b, z_bi, z_p)``, the self-consistent lower edge and the inconsistent
+    indentation next to it, the same for the upper edge (``z_b = inf`` where it was not
+    searched to the end), ``z_p`` the inconsistent pass whose force pruned the upper search
+    (NaN if none); ``z_a = NaN`` after any other outcome. On entry a finite ``z_a`` is a
+    hint from a previous solve of the row (the fixed point of the Péclet-aware couplings
+    re-solves a row with slightly changed ``Kc``): :func:`_hinted_jump` re-checks those
+    brackets first and answers from them when they hold, else the search below runs from
+    ``z0_start``.
+
     Returns ``(z0, F, Fx, n_clipped, passes, status, bad_site)``.
     """
+    record = edges.shape[0] == 5
+    hint_passes = 0
+    if record and math.isfinite(edges[0]):
+        ok, z0, F, Fx, ncl, hint_passes, bad = _hinted_jump(
+            z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, rtol, theta, w, s, f, c,
+            edges)
+        if ok:  # (the brackets in edges still hold)
+            return z0, F, Fx, ncl, hint_passes, ST_THERMAL_JUMP, bad
+    if record:
+        edges[0] = np.nan
+    z0, F, Fx, ncl, passes, st, bad = _solve_force_thermal(
+        z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_start, rtol, maxit, theta, w,
+        s, f, c, edges, record)
+    return z0, F, Fx, ncl, passes + hint_passes, st, bad
+
+
+@njit(cache=True, nogil=True)
+def _solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_start, rtol,
+                         maxit, theta, w, s, f, c, edges, record):
+    """The search of :func:`solve_force_thermal` (no hint); fills ``edges`` if ``record``."""
     lo = -z[m]
     Flo = 0.0
     z0 = z0_start
@@ -1020,8 +1113,10 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z
     passes += extra
     f_stop = FN + (FN - Fa)  # an upper state at or beyond this force is not nearer
     zb = np.inf
+    zbi_end = np.nan
     Fb = np.inf
     pruned = Fstar >= f_stop
+    z_prune = zstar if pruned else np.nan
     if hi_c == np.inf and not pruned:
         # no self-consistent state above seen yet: step up, guided by a linear extrapolation
         # of the probe's other-branch margin (which changes sign at the upper edge), with
@@ -1052,6 +1147,7 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z
                 break
             if r[0] >= f_stop:
                 pruned = True
+                z_prune = cand
                 break
             z_pr = z_in
             g_pr = g_in
@@ -1065,12 +1161,13 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z
         probe_up = bad_star
         known_up = known
     if hi_c < np.inf and not pruned:
-        zb, Fb, _, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper,
-                                                  hi_c, zbi, probe_up, known_up and
-                                                  zbi == zstar, mc, mf, f_stop, theta, w, s,
-                                                  f, c)
+        zb, Fb, zbi_end, extra, _, _, _, pruned = _edge(z, slope, m, k, trap, x0, vl, cth_k_dt,
+                                                        Kc, paper, hi_c, zbi, probe_up,
+                                                        known_up and zbi == zstar, mc, mf,
+                                                        f_stop, theta, w, s, f, c)
         passes += extra
         if pruned:
+            z_prune = zbi_end
             zb = np.inf
             Fb = np.inf
     if abs(Fa - FN) <= abs(Fb - FN):
@@ -1087,6 +1184,16 @@ def solve_force_thermal(z, slope, m, k, trap, x0, vl, cth_k_dt, Kc, paper, FN, z
                                                      cth_k_dt, Kc, paper, theta, w, s, f, c)
         passes += 1
         if st == 0:
+            if record:
+                if away < 0.0:
+                    za = zfin
+                else:
+                    zb = zfin
+                edges[0] = za
+                edges[1] = zai
+                edges[2] = zb
+                edges[3] = zbi_end if math.isfinite(zb) else np.nan
+                edges[4] = z_prune
             return zfin, F, Fx, ncl, passes, ST_THERMAL_JUMP, bad_star
         zfin += away * dz
         dz *= 4.0

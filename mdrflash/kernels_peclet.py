@@ -443,6 +443,13 @@ CONVERGED, GIVE_UP, GO_ON, SETTLED = 0, 1, 2, 3
 #: the mixed step is replaced by the plain one where it would move less than this fraction
 #: of the residual (it returns to the iterate, which repeats the round exactly)
 STEP_MIN = 0.1
+#: a round makes progress when its residual is below this fraction of the smallest one at
+#: the last round that did; ``stall`` rounds without progress end the phase (:func:`joint_update`).
+#: With 1 (any new smallest residual) rows whose factors hop between contact configurations
+#: crept on for 40 rounds at residuals 0.05-1 (bench_peclet, paper, κ = 1e-9, (v̄, F̄) = (10, 5):
+#: 116 passes a row against 45 with 0.5; the rows converged on 2 × 20 bench sets × 20 cases:
+#: 664 with either; 0.25 lost one)
+PROGRESS = 0.5
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -471,6 +478,16 @@ def site_couplings(g, K, law, Kc):
     for i in range(g.shape[0]):
         Kc[i] = _coupling(g[i], K, law)
     return Kc
+
+
+@njit(cache=True, nogil=True)
+def site_inverse_conductances(g, law, dx, inv):
+    """``inv_i = 1/(2 dx λ_eff(g_i))`` [K/W], the operations of
+    :meth:`mdrflash.solver._Context.site_conductance` (so the temperatures ``T0 + p inv`` of
+    the compiled and the NumPy path agree bit for bit)."""
+    for i in range(g.shape[0]):
+        inv[i] = 1.0 / (2.0 * dx * _lam_eff(g[i], law))
+    return inv
 
 
 @njit(cache=True, nogil=True)
@@ -518,7 +535,8 @@ def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
     :data:`SETTLED` when only the factors are),
     :data:`GIVE_UP` when the factors alternate between two configurations
     (``max |Gn - G_2|/max Gn <= tol`` with the residual above ``tol``) or after ``stall``
-    rounds without a new smallest residual, else :data:`GO_ON` with the next iterate in
+    rounds without progress (a residual below :data:`PROGRESS` times ``best``, the residual
+    of the last round that made progress), else :data:`GO_ON` with the next iterate in
     ``ga``: the Anderson step of :func:`anderson_push_step` over ``g`` and ``u`` together,
     or the plain step ``(Gn, U)`` where the mixed one would move less than
     :data:`STEP_MIN` of the residual (it returns to the iterate)."""
@@ -550,7 +568,7 @@ def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
         return SETTLED, residual, count, best, since, ns
     if two_back <= tol and residual > tol:
         return GIVE_UP, residual, count, best, since, ns
-    if residual < best:
+    if residual < PROGRESS * best:
         best = residual
         since = 0
     else:
@@ -713,7 +731,7 @@ def _store(out, bad, Pres, rounds, r, z0, F, Fx, third, passes, st, done, b, res
 def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit, tau0, dt,
                       dissipated, cth, th_max, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
                       pe_max, law, T0, tol, max_rounds, depth, stall, W, S, Fo, C, Theta, out,
-                      bad, G, Pres, rounds):
+                      bad, G, Pres, rounds, Inv):
     """Péclet-aware coupled rows of the paper scheme, in one compiled call.
 
     On entry ``W, Fo, C`` and ``out`` hold each row's isothermal state; per row: one
@@ -724,7 +742,8 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     while those passes are consistent, force-controlled re-solves
     (:func:`mdrflash.kernels.solve_force_thermal`) from the first that is not (and from the
     start where its pass is not). On exit the arrays hold the states, ``G[r]`` the factors,
-    ``Pres[r]`` the residual, ``rounds[r]`` the rounds. Returns ``(-1, 0)``, or ``(r, Pe)``
+    ``Pres[r]`` the residual, ``rounds[r]`` the rounds, ``Inv[r]`` the inverse site
+    conductances (:func:`site_inverse_conductances`). Returns ``(-1, 0)``, or ``(r, Pe)``
     for the first row with a contact's Péclet number above ``pe_max`` (the rows from ``r``
     on are then not solved)."""
     nr, n = Z.shape
@@ -734,6 +753,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     p = np.empty(n)
     ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
     lam1 = _lam_eff(1.0, law)
+    edges = np.full(5, np.nan)  # window of the last thermal force jump (solve_force_thermal)
     ns = 0
     for r in range(nr):
         z = Z[r]
@@ -745,6 +765,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
         g = G[r]
         ns = _reset(sites, slot_of, ns, ga, Kc, K)
         g[:] = 1.0
+        edges[0] = np.nan  # no thermal force jump of this row yet (the re-solves' hint)
         _kp.warm_start(w, f, c, tau0, k, dt, dissipated, cth, th_max, th)
         z0 = out[r, 0]
         z_start = z0
@@ -757,7 +778,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
             th[:] = th_save
             z0, F, Fx, ncl, extra, st, b = _kp.solve_force_thermal(
                 z, slopes[r], ms[r], k, trap, x0, vl, K, empty, paper, FN[r], out[r, 0], rtol,
-                maxit, th, w, s, f, c)
+                maxit, th, w, s, f, c, edges)
             passes += extra
             joint = st == _kp.ST_OK
             dF = np.inf
@@ -797,10 +818,11 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                 joint = False  # from here the rounds are force-controlled re-solves
             z0, F, Fx, ncl, extra, st, b = _kp.solve_force_thermal(
                 z, slopes[r], ms[r], k, trap, x0, vl, K, Kc, paper, FN[r], z0, rtol, maxit,
-                th, w, s, f, c)
+                th, w, s, f, c, edges)
             passes += extra
         _store(out, bad, Pres, rounds, r, z0, F, Fx, ncl, passes, st, done, b, residual,
                nround)
+        site_inverse_conductances(g, law, dx, Inv[r])
     return -1, 0.0
 
 
@@ -817,7 +839,8 @@ def _heat_parts(P, S, pscale, dx, p, part):
 def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rtol, maxit,
                           th_min, th_max, pscale, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
                           pe_max, ramp, law, tol, max_rounds, depth, stall, W, Fo, C, Lo, Po,
-                          So, Theta, out, bad, G, Pres, rounds):
+                          So, Theta, out, bad, G, Pres, rounds, Inv, tau0, T0, Tau, Pw, Tt,
+                          summ):
     """Péclet-aware coupled rows of the continuum scheme, in one compiled call.
 
     Per row: the isothermal state as in
@@ -828,7 +851,9 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
     :func:`peclet_rows_paper` (heat ``pscale P``, contact parts ``S dx``, passes
     :func:`mdrflash.kernels_continuum.thermal_pass`, re-solves
     :func:`mdrflash.kernels_continuum.solve_force_thermal`). Outputs and return value as
-    there."""
+    there; each row's :func:`mdrflash.kernels_continuum.state_summary` (``Tau``, ``Pw``,
+    ``Tt``, ``summ[r]``, with its ``Inv[r]``) follows its fixed point, as in the Winkler
+    batch."""
     nr, n = Z.shape
     s = np.empty(n)
     Kc = np.empty(n)
@@ -914,4 +939,7 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
             passes += extra
         _store(out, bad, Pres, rounds, r, z0, F, Fx, Et, passes, st, done, b, residual,
                nround)
+        site_inverse_conductances(g, law, dx, Inv[r])
+        _kc._summary_row(summ[r], z, dx, c, L, P, th, tau0, vl, pscale, Inv[r], T0, True,
+                         Tau[r], Pw[r], Tt[r], Sr)
     return -1, 0.0

@@ -42,7 +42,8 @@ WARM_START_RTOL = 1e-3
 PECLET_MAXIT = 40
 PECLET_TOL = 1e-9
 #: Anderson mixing of the Péclet fixed point: differences of this many past iterates; rounds
-#: without a new smallest residual after which the fixed point is given up
+#: without progress (a residual below kernels_peclet.PROGRESS = 0.5 times the last one that
+#: made progress) after which a phase of the fixed point is given up
 PECLET_DEPTH = 3
 PECLET_STALL = 8
 #: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
@@ -437,8 +438,14 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
     vl = mat.viscosity_law_tuple()
-    Inv = np.full((nr, n if ctx.peclet else 1), 1.0 / (2.0 * lam * ctx.dx) if temps else 0.0)
-    G = np.ones((nr, n)) if ctx.peclet else None
+    peclet_batch = ctx.thermal and ctx.peclet and FN is not None and PECLET_COMPILED
+    if peclet_batch:  # (the compiled fixed point fills both)
+        Inv = np.empty((nr, n))
+        G = np.empty((nr, n))
+    else:
+        Inv = np.full((nr, n if ctx.peclet else 1),
+                      1.0 / (2.0 * lam * ctx.dx) if temps else 0.0)
+        G = np.ones((nr, n)) if ctx.peclet else None
     Pres = np.full(nr, np.nan)
     rounds = np.zeros(nr, dtype=np.int64)
     Theta = np.empty((nr, n if ctx.thermal else 0))
@@ -460,11 +467,10 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                 kernels.ring_state(rows[r], z0_given, ms[r], e, tdt, ctx.k, ctx.trap, W[r],
                                    Fo[r], C[r])
                 out[r] = (z0_given, F, Fx, ncl, 1, kernels.ST_OK)
-        if ctx.thermal and ctx.peclet and FN is not None and PECLET_COMPILED:
+        if peclet_batch:
             # the whole fixed point of every row in one compiled call
             Pres[:], rounds[:] = _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C,
-                                                     Theta, out, bad, G)
-            Inv[:] = 1.0 / ctx.site_conductance(G)
+                                                     Theta, out, bad, G, Inv)
         elif ctx.thermal:
             for r in range(nr):
                 fr = None if FN is None else FN[r]
@@ -472,12 +478,15 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                 # the isothermal state, as the continuum scheme does, cost the paper scheme
                 # more passes where its contact set jumps: 153 -> 259 per row at v̄ = 10,
                 # F̄ = 50, bench_peclet)
+                # (a Péclet row's re-solves keep the window of a thermal force jump while its
+                # brackets hold: edges, kernels.solve_force_thermal)
+                edges = np.full(5, np.nan) if ctx.peclet else np.empty(0)
                 out[r], bad[r] = _thermal_row(rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r],
-                                              S[r], Fo[r], C[r], Theta[r])
+                                              S[r], Fo[r], C[r], Theta[r], edges=edges)
                 if ctx.peclet:
-                    def resolve(Kc, prev, r=r, fr=fr):
+                    def resolve(Kc, prev, r=r, fr=fr, edges=edges):
                         return _thermal_row(rows[r], slopes[r], ms[r], prev, fr, ctx, W[r],
-                                            S[r], Fo[r], C[r], Theta[r], Kc=Kc)
+                                            S[r], Fo[r], C[r], Theta[r], Kc=Kc, edges=edges)
 
                     def heat(g, r=r):  # a self-consistent state: p = (θ - 1) C T0
                         return (Theta[r] - 1.0) * ctx.site_conductance(g) * mat.T0
@@ -514,10 +523,11 @@ def _peclet_kernel_args(ctx):
             conduction.SIGNED_HEAT_MIN, conduction.PECLET_CHAIN_MAX)
 
 
-def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad, G):
+def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad, G, Inv):
     """Péclet-aware coupled rows of the paper scheme from their isothermal states (in ``W,
-    Fo, C, out``): :func:`mdrflash.kernels_peclet.peclet_rows_paper`. Returns the residuals
-    and the rounds per row; refuses a contact Péclet number above the table's range."""
+    Fo, C, out``): :func:`mdrflash.kernels_peclet.peclet_rows_paper` (fills the factors ``G``
+    and the inverse site conductances ``Inv``). Returns the residuals and the rounds per row;
+    refuses a contact Péclet number above the table's range."""
     from . import conduction
     from .kernels_peclet import peclet_rows_paper
     mat = ctx.material
@@ -530,18 +540,19 @@ def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad,
         ctx.power == "dissipated", 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0),
         _warm_start_max(mat), *_peclet_kernel_args(ctx), mat.conductivity_law_tuple(), mat.T0,
         PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, W, S, Fo, C, Theta, out, bad, G,
-        Pres, rounds)
+        Pres, rounds, Inv)
     if r_bad >= 0:
         conduction.check_chain_peclet(pe)
     return Pres, rounds
 
 
 def _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo, Po, So, Theta, out, bad,
-                            G):
+                            G, Inv, Tau, Pw, Tt, summ):
     """Péclet-aware coupled rows of the continuum scheme, isothermal start included (to
-    :data:`WARM_START_RTOL`, one more step of that search, as the Winkler batch):
-    :func:`mdrflash.kernels_peclet.peclet_rows_continuum`. Returns the residuals and the
-    rounds per row; refuses a contact Péclet number above the table's range."""
+    :data:`WARM_START_RTOL`, one more step of that search, as the Winkler batch), and each
+    row's summary: :func:`mdrflash.kernels_peclet.peclet_rows_continuum` (fills ``G``,
+    ``Inv``, ``Tau``, ``Pw``, ``Tt``, ``summ``). Returns the residuals and the rounds per row;
+    refuses a contact Péclet number above the table's range."""
     from . import conduction
     from .kernels_peclet import peclet_rows_continuum
     mat = ctx.material
@@ -554,18 +565,21 @@ def _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo, Po, So, The
         max(ctx.rtol, WARM_START_RTOL), ctx.rtol, MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat),
         ctx.k / ctx.dt, *_peclet_kernel_args(ctx), conduction.PARTIAL_RAMP,
         mat.conductivity_law_tuple(), PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, W,
-        Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds)
+        Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, ctx.tau0, mat.T0, Tau, Pw, Tt,
+        summ)
     if r_bad >= 0:
         conduction.check_chain_peclet(pe)
     return Pres, rounds
 
 
-def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
+def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None, edges=None):
     """Self-consistent thermal state of one row; fills ``theta``. Without ``Kc`` from the
     row's isothermal state (``w, f, c`` on entry, warm start from its temperatures), with
     ``Kc`` (per-site couplings) from the previous thermal state (``theta`` the warm start,
-    its indentation the start). Returns ``((z0, F, Fx, n_clipped, passes, status),
-    bad_site)``, the passes of ``out_prev`` included."""
+    its indentation the start). ``edges`` (5 values) records the window of a thermal force
+    jump and is the hint of the next solve (:func:`mdrflash.kernels.solve_force_thermal`).
+    Returns ``((z0, F, Fx, n_clipped, passes, status), bad_site)``, the passes of
+    ``out_prev`` included."""
     mat = ctx.material
     cth = 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0)
     cth_k_dt = ctx.coupling
@@ -585,7 +599,7 @@ def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None):
         return (z0_prev, F, Fx, ncl, passes_prev + 1, st), bad
     z0, F, Fx, ncl, passes, st, bad = kernels.solve_force_thermal(
         z, slope, m, ctx.k, ctx.trap, x0, vl, cth_k_dt, Kc, paper, FN, z0_prev,
-        ctx.rtol, MAX_PASSES, theta, w, s, f, c)
+        ctx.rtol, MAX_PASSES, theta, w, s, f, c, np.empty(0) if edges is None else edges)
     return (z0, F, Fx, ncl, passes_prev + passes, st), bad
 
 
@@ -640,9 +654,10 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     state it produced equal (to :data:`PECLET_TOL`) those it was solved with. Returns
     ``(out_row, bad, g, residual)``: ``residual = max |G(g) - g|/max G(g)`` of the returned
     state (G: the factors of its own contacts and heat). A row whose factors do not settle
-    in :data:`PECLET_MAXIT` iterations, or in :data:`PECLET_STALL` rounds without a new smallest
-    residual (the paper scheme's contact set is discrete: the mixing then hops between
-    configurations), or whose factors ``G`` alternate between two values
+    in :data:`PECLET_MAXIT` iterations, or in :data:`PECLET_STALL` rounds without progress (a
+    residual below :data:`mdrflash.kernels_peclet.PROGRESS` times that of the last round
+    that made progress; the paper scheme's contact set is discrete: the mixing then hops
+    between configurations), or whose factors ``G`` alternate between two values
     (two contact configurations, each giving the other's factors: e.g. two contacts that
     merge with one conductance and split with the other — the factor of a contact jumps where
     it merges, and a fixed point need not exist), gets status ``ITERATION_LIMIT`` and its
@@ -650,7 +665,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     tolerance in the intermediate rounds, a looser :data:`PECLET_TOL`):
     :doc:`/model/heat-3d` ("Self-consistency", "Cost of the fixed point").
     """
-    from .kernels_peclet import round_residuals
+    from .kernels_peclet import PROGRESS, round_residuals
     g = np.asarray(g_start, dtype=float)
     Hg = np.ones((g.size, PECLET_DEPTH + 1))  # the last iterates: factors solved with,
     HG = np.ones_like(Hg)  # and those their states produced (oldest first)
@@ -668,7 +683,7 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
             return out_row, bad, g, residual, rounds
         if two_back <= PECLET_TOL:
             break  # G alternates between two contact configurations: no fixed point between them
-        if residual < best:
+        if residual < PROGRESS * best:
             best, since = residual, 0
         else:
             since += 1
@@ -848,9 +863,15 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     mat = ctx.material
     pscale = ctx.k / ctx.dt
     temps = mat.lambda_star is not None
-    Inv = np.full((nr, n if ctx.peclet else 1),
-                  1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0)
-    G = np.ones((nr, n)) if ctx.peclet else None
+    coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
+    peclet_batch = ctx.thermal and FN is not None and ctx.peclet and PECLET_COMPILED
+    if peclet_batch:  # (the compiled fixed point fills both)
+        Inv = np.empty((nr, n))
+        G = np.empty((nr, n))
+    else:
+        Inv = np.full((nr, n if ctx.peclet else 1),
+                      1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0)
+        G = np.ones((nr, n)) if ctx.peclet else None
     Pres = np.full(nr, np.nan)
     rounds = np.zeros(nr, dtype=np.int64)
     vl = mat.viscosity_law_tuple()
@@ -859,7 +880,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     Tau = np.empty((nr, n))
     # the compiled batches scale each row's P to its power p in place (the summary reads
     # P[i] before it writes p[i]): one site array less to allocate
-    Pw = Po if FN is not None and not ctx.peclet else np.empty((nr, n))
+    Pw = Po if FN is not None and (not ctx.peclet or peclet_batch) else np.empty((nr, n))
     Tt = np.empty((nr, n if temps else 0))
     summ = np.empty((nr, 7))
     if FN is not None and not ctx.thermal and not ctx.peclet:
@@ -868,8 +889,6 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                                      MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
                                      vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
     else:
-        coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
-        peclet_batch = ctx.thermal and FN is not None and ctx.peclet and PECLET_COMPILED
         if coupled_batch:
             # the common coupled case: isothermal start and thermal solve of every row in one
             # compiled call (the isothermal state is only the start: WARM_START_RTOL)
@@ -882,8 +901,8 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
             # Péclet-aware coupled rows: the same isothermal start, then the whole fixed point
             # of the factors, in one compiled call
             Pres[:], rounds[:] = _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo,
-                                                         Po, So, Theta, out, bad, G)
-            Inv[:] = 1.0 / ctx.site_conductance(G)
+                                                         Po, So, Theta, out, bad, G, Inv, Tau,
+                                                         Pw, Tt, summ)
         elif FN is not None:
             # a coupled row's isothermal state is only its thermal search's start: solved to
             # WARM_START_RTOL, the thermal search (to rtol) takes over from there
@@ -923,7 +942,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                         lambda r=r: So[r] * ctx.dx, out[r], bad[r], g0)
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
-        if not coupled_batch:  # (the coupled batch made its rows' summaries)
+        if not coupled_batch and not peclet_batch:  # (the batches made their rows' summaries)
             KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,
                                    mat.T0, temps, Tau, Pw, Tt, summ, So)
         if ctx.peclet and not ctx.thermal:

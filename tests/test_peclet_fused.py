@@ -155,3 +155,97 @@ def test_factor_walk_over_ring_configurations_equals_the_numpy_twin(continuum):
         a = conduction.site_peclet_factors(*args)
         b = conduction.site_peclet_factors(*args, compiled=False)
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(b), trial
+
+
+def _captured_thermal_solve(monkeypatch, seed):
+    """The arguments of the force-controlled thermal solve of a Winkler coupled row (paper
+    scheme, v̄ = 10, F̄ = 50: a thermal force jump) and its result."""
+    from mdrflash import kernels
+    calls = []
+    real = kernels.solve_force_thermal
+
+    def spy(*args):
+        calls.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
+        return real(*args)
+
+    monkeypatch.setattr(kernels, "solve_force_thermal", spy)
+    r = m.slide(profile(2048, 0.7, seed=seed), DX, mat(), vbar=10.0, Fbar=50.0,
+                isothermal=False, strict=False)
+    monkeypatch.undo()
+    assert r.status.label == "thermal_force_jump" and len(calls) == 1
+    return calls[0]
+
+
+def _solve_with(args, edges):
+    from mdrflash import kernels
+    a = [x.copy() if isinstance(x, np.ndarray) else x for x in args]
+    a[-1] = edges
+    out = kernels.solve_force_thermal(*a)
+    return out, a
+
+
+@pytest.mark.parametrize("seed", [0, 3, 4])
+def test_thermal_jump_window_is_recorded_and_rechecked(seed, monkeypatch):
+    """A thermal force jump records its window (the self-consistent edge below the target,
+    the inconsistent indentation next to it, the upper edge or the pass that pruned it); a
+    re-solve with that hint and unchanged couplings answers from the brackets in a few
+    passes with the same state the search finds, and a hint whose bracket does not hold
+    falls back to the search (same answer)."""
+    from mdrflash import kernels
+    args = _captured_thermal_solve(monkeypatch, seed)
+    z, slope, mi, k, trap, x0, vl, cth, Kc, paper = args[:10]
+    FN = args[10]
+    fresh, a = _solve_with(args, np.full(5, np.nan))
+    z0, F, _, _, passes, st, _ = fresh
+    assert st == kernels.ST_THERMAL_JUMP
+    edges = a[-1].copy()
+    za, zai, zb, zbi, zp = edges
+    span = z[mi] - z.min()
+    assert np.isfinite(za) and np.isfinite(zai) and 0 < zai - za <= 1e-4 * span
+    assert np.isfinite(zb) != np.isfinite(zp)  # the upper edge, or the pass that pruned it
+
+    def status(z0_):
+        w, s, f = (np.empty_like(z) for _ in range(3))
+        c = np.empty(z.shape[0], dtype=np.bool_)
+        th = a[14].copy()
+        r = kernels.thermal_pass(z, slope, z0_, mi, k, trap, x0, vl, cth, Kc, paper, th, w, s,
+                                 f, c)
+        return r[4], r[0]
+
+    st_a, Fa = status(za)
+    assert st_a == 0 and Fa < FN
+    assert status(zai)[0] == kernels.ST_INCONSISTENT
+    if np.isfinite(zb):
+        st_b, Fb = status(zb)
+        assert st_b == 0 and Fb >= FN and status(zbi)[0] == kernels.ST_INCONSISTENT
+    else:
+        st_p, Fp = status(zp)
+        assert st_p == kernels.ST_INCONSISTENT and Fp >= FN + (FN - Fa)
+    assert z0 in (za, zb)
+    hinted, _ = _solve_with(args, edges.copy())
+    assert hinted[5] == kernels.ST_THERMAL_JUMP and hinted[0] == z0
+    assert hinted[1] == pytest.approx(F, rel=1e-12)
+    assert hinted[4] <= 5 < passes
+    stale = edges.copy()
+    stale[1] = za  # "inconsistent" end that is self-consistent: the bracket does not hold
+    back, _ = _solve_with(args, stale)
+    assert back[5] == kernels.ST_THERMAL_JUMP and back[0] == z0
+    assert back[4] == passes + 1  # the one pass that found the bracket broken, then the search
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_thermal_jump_rows_keep_the_winkler_window(compiled, monkeypatch):
+    """Rows in a thermal force jump: with a large diffusivity (factors within ~1e-4 of 1) the
+    Péclet-aware fixed point ends at the Winkler row's window edge, its factors settled
+    (both the compiled fixed point and the reference loop: their re-solves keep the window
+    while its brackets hold)."""
+    monkeypatch.setattr(solver, "PECLET_COMPILED", compiled)
+    Z = np.stack([profile(2048, 0.7, seed=s) for s in (0, 3, 4)])
+    kw = dict(vbar=10.0, Fbar=50.0, isothermal=False, strict=False)
+    wink = m.slide(Z, DX, mat(), **kw)
+    pec = m.slide(Z, DX, mat(diffusivity=1e-5), conductance="peclet", **kw)
+    for w, p, z in zip(wink, pec, Z):
+        assert w.status.label == p.status.label == "thermal_force_jump"
+        assert p.peclet_residual <= solver.PECLET_TOL and p.peclet_rounds >= 1
+        assert np.max(p.peclet_factor) > 1.0
+        assert abs(p.indentation - w.indentation) <= 1e-4 * (z.max() - z.min())
