@@ -443,13 +443,25 @@ CONVERGED, GIVE_UP, GO_ON, SETTLED = 0, 1, 2, 3
 #: the mixed step is replaced by the plain one where it would move less than this fraction
 #: of the residual (it returns to the iterate, which repeats the round exactly)
 STEP_MIN = 0.1
-#: a round makes progress when its residual is below this fraction of the smallest one at
-#: the last round that did; ``stall`` rounds without progress end the phase (:func:`joint_update`).
-#: With 1 (any new smallest residual) rows whose factors hop between contact configurations
-#: crept on for 40 rounds at residuals 0.05-1 (bench_peclet, paper, κ = 1e-9, (v̄, F̄) = (10, 5):
-#: 116 passes a row against 45 with 0.5; the rows converged on 2 × 20 bench sets × 20 cases:
-#: 664 with either; 0.25 lost one)
+#: a force-controlled round (a whole re-solve) makes progress when its residual is below
+#: this fraction of the residual of the last round that did (joint rounds, one pass each:
+#: any new smallest residual); ``stall`` rounds without progress end the phase
+#: (:func:`joint_update`). With any new smallest residual, rows whose factors hop between
+#: contact configurations crept on for 40 rounds at residuals 0.05-1 (bench_peclet, paper,
+#: κ = 1e-9, (v̄, F̄) = (10, 5): 116 passes a row against 45 with 0.5; the rows converged on
+#: 3 × 20 bench sets × 20 cases: the same; 0.25 lost one; 0.5 in the joint rounds too lost
+#: a continuum row at (10, 50) that converges in round 25)
 PROGRESS = 0.5
+#: joint rounds that give up with a smallest residual above this end the row (status
+#: iteration_limit): the force-controlled re-solves after them rescue rows stalled near the
+#: tolerance (the noise of factors of states off the force target), not rows whose factors
+#: hop between contact configurations (2 × 20 bench sets × 20 cases: the same 664 rows
+#: converge; continuum κ = 1e-9, (10, 50): 23.2 -> 18.8 passes a row)
+RESCUE_MAX = 1e-3
+#: ``stall`` of the force-controlled rounds (each a whole re-solve, 15-30 passes):
+#: 6 of :data:`mdrflash.solver.PECLET_STALL`'s 8 (the same 664 rows converge; 4 lost one that
+#: converges in round 39; paper κ = 1e-9, (10, 5): 45 -> 40 passes a row)
+FORCED_STALL = 6
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -515,7 +527,7 @@ def _workspace(n, depth):
 
 @njit(cache=True, nogil=True)
 def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN,
-                 tol_f, zref, span, tol, stall, joint, work, idx):
+                 tol_f, zref, span, tol, stall, progress, joint, work, idx):
     """One round's bookkeeping of the fixed point (:func:`mdrflash.solver._peclet_loop`
     documents the method; this is its compiled form, shared by both schemes).
 
@@ -535,7 +547,7 @@ def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
     :data:`SETTLED` when only the factors are),
     :data:`GIVE_UP` when the factors alternate between two configurations
     (``max |Gn - G_2|/max Gn <= tol`` with the residual above ``tol``) or after ``stall``
-    rounds without progress (a residual below :data:`PROGRESS` times ``best``, the residual
+    rounds without progress (a residual below ``progress`` times ``best``, the residual
     of the last round that made progress), else :data:`GO_ON` with the next iterate in
     ``ga``: the Anderson step of :func:`anderson_push_step` over ``g`` and ``u`` together,
     or the plain step ``(Gn, U)`` where the mixed one would move less than
@@ -568,7 +580,7 @@ def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
         return SETTLED, residual, count, best, since, ns
     if two_back <= tol and residual > tol:
         return GIVE_UP, residual, count, best, since, ns
-    if residual < PROGRESS * best:
+    if residual < progress * best:
         best = residual
         since = 0
     else:
@@ -686,11 +698,11 @@ def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_s
             z0 = z_start
         return False, False, False, count, best, since, z0
     if action == GIVE_UP:
-        if not joint:
+        if not joint or best > RESCUE_MAX:
             return True, False, joint, count, best, since, z0
-        # the joint rounds do not settle (near the tolerance: the noise of the factors of
-        # states not solved for the force; or a contact configuration that flips with the
-        # indentation): go on with force-controlled re-solves, with a fresh history
+        # the joint rounds do not settle near the tolerance (the noise of the factors of
+        # states not solved for the force): go on with force-controlled re-solves, with a
+        # fresh history
         return False, False, False, 0, np.inf, 0, z0
     _apply(ga, g, sites, ns, g.shape[0], K, law, Kc)
     return False, False, joint, count, best, since, z0
@@ -700,11 +712,14 @@ def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_s
 def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f,
              zref, span, tol, stall, joint, work, idx, nround, z_start, th, th_save, g, K, law,
              Kc):
-    """:func:`joint_update` then :func:`_next_round`: ``(stop, done, joint, count, best,
-    since, z0, ns, residual)``."""
+    """:func:`joint_update` (joint rounds: ``stall`` rounds without a new smallest residual;
+    force-controlled ones: :data:`FORCED_STALL` at most without a residual below
+    :data:`PROGRESS` times the last that made progress) then :func:`_next_round`:
+    ``(stop, done, joint, count, best, since, z0, ns, residual)``."""
     action, residual, count, best, since, ns = joint_update(
         ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f, zref,
-        span, tol, stall, joint, work, idx)
+        span, tol, stall if joint else min(stall, FORCED_STALL), 1.0 if joint else PROGRESS,
+        joint, work, idx)
     stop, done, joint, count, best, since, z0 = _next_round(
         action, joint, nround, count, best, since, z0, z_start, th, th_save, ga, g, sites, ns,
         K, law, Kc)

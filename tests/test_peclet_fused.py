@@ -112,7 +112,7 @@ def test_compact_history_step_equals_the_numpy_formula(seed):
         g = ga[:n].copy()
         action, _, count, _, _, ns = kernels_peclet.joint_update(
             ga, G, Hc, HGc, sites, slot_of, ns, count, np.inf, 0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0,
-            1.0, 0.0, 100, False, work, idx)
+            1.0, 0.0, 100, 1.0, False, work, idx)
         assert action == kernels_peclet.GO_ON
         gs, Gs = (gs + [g])[-(depth + 1):], (Gs + [G])[-(depth + 1):]
         want = _anderson_numpy(gs, Gs)
