@@ -448,19 +448,20 @@ STEP_MIN = 0.1
 #: any new smallest residual); ``stall`` rounds without progress end the phase
 #: (:func:`joint_update`). With any new smallest residual, rows whose factors hop between
 #: contact configurations crept on for 40 rounds at residuals 0.05-1 (bench_peclet, paper,
-#: κ = 1e-9, (v̄, F̄) = (10, 5): 116 passes a row against 45 with 0.5; the rows converged on
-#: 3 × 20 bench sets × 20 cases: the same; 0.25 lost one; 0.5 in the joint rounds too lost
-#: a continuum row at (10, 50) that converges in round 25)
+#: κ = 1e-9, (v̄, F̄) = (10, 5): 116 passes a row against 45 with 0.5; with this rule,
+#: :data:`RESCUE_MAX` and :data:`FORCED_STALL` as many rows converge per case as without them
+#: on 3 sets of 20 realisations × 20 cases, 1003 of 1200; 0.25 lost one; 0.5 in the joint
+#: rounds too lost a continuum row at (10, 50) that converges in round 25)
 PROGRESS = 0.5
 #: joint rounds that give up with a smallest residual above this end the row (status
 #: iteration_limit): the force-controlled re-solves after them rescue rows stalled near the
 #: tolerance (the noise of factors of states off the force target), not rows whose factors
-#: hop between contact configurations (2 × 20 bench sets × 20 cases: the same 664 rows
-#: converge; continuum κ = 1e-9, (10, 50): 23.2 -> 18.8 passes a row)
+#: hop between contact configurations (continuum κ = 1e-9, (10, 50): 23.2 -> 18.8 passes a
+#: row; converged rows: :data:`PROGRESS`)
 RESCUE_MAX = 1e-3
 #: ``stall`` of the force-controlled rounds (each a whole re-solve, 15-30 passes):
-#: 6 of :data:`mdrflash.solver.PECLET_STALL`'s 8 (the same 664 rows converge; 4 lost one that
-#: converges in round 39; paper κ = 1e-9, (10, 5): 45 -> 40 passes a row)
+#: 6 of :data:`mdrflash.solver.PECLET_STALL`'s 8 (4 lost a row that converges in round 39;
+#: paper κ = 1e-9, (10, 5): 45 -> 40 passes a row; converged rows: :data:`PROGRESS`)
 FORCED_STALL = 6
 
 

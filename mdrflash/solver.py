@@ -41,9 +41,10 @@ WARM_START_RTOL = 1e-3
 #: factors g (relative to their largest) below which the state is consistent with them
 PECLET_MAXIT = 40
 PECLET_TOL = 1e-9
-#: Anderson mixing of the Péclet fixed point: differences of this many past iterates; rounds
-#: without progress (a residual below kernels_peclet.PROGRESS = 0.5 times the last one that
-#: made progress) after which a phase of the fixed point is given up
+#: Anderson mixing of the Péclet fixed point: differences of this many past iterates; joint
+#: rounds without a new smallest residual after which that phase is given up (force-controlled
+#: rounds: kernels_peclet.FORCED_STALL without halving it, kernels_peclet.PROGRESS; the
+#: reference loop _peclet_loop: this many without halving it)
 PECLET_DEPTH = 3
 PECLET_STALL = 8
 #: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
@@ -420,6 +421,18 @@ class _Context:
         return out
 
 
+def _conductance_arrays(ctx, nr, n, peclet_batch):
+    """``(Inv, G)`` of a batch of rows: the inverse site conductances [K/W] (one column for
+    the Winkler conductance, 0 without a conductivity) and the Péclet factors (None for
+    Winkler); left empty for the compiled Péclet fixed point, which fills both."""
+    if peclet_batch:
+        return np.empty((nr, n)), np.empty((nr, n))
+    lam = ctx.material.lambda_star
+    Inv = np.full((nr, n if ctx.peclet else 1),
+                  1.0 / (2.0 * lam * ctx.dx) if lam is not None else 0.0)
+    return Inv, (np.ones((nr, n)) if ctx.peclet else None)
+
+
 def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     nr, n = rows.shape
     x0 = 1.0 / ctx.vbar  # dt/τ0
@@ -439,13 +452,7 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     summ = np.empty((nr, 7))
     vl = mat.viscosity_law_tuple()
     peclet_batch = ctx.thermal and ctx.peclet and FN is not None and PECLET_COMPILED
-    if peclet_batch:  # (the compiled fixed point fills both)
-        Inv = np.empty((nr, n))
-        G = np.empty((nr, n))
-    else:
-        Inv = np.full((nr, n if ctx.peclet else 1),
-                      1.0 / (2.0 * lam * ctx.dx) if temps else 0.0)
-        G = np.ones((nr, n)) if ctx.peclet else None
+    Inv, G = _conductance_arrays(ctx, nr, n, peclet_batch)
     Pres = np.full(nr, np.nan)
     rounds = np.zeros(nr, dtype=np.int64)
     Theta = np.empty((nr, n if ctx.thermal else 0))
@@ -865,13 +872,7 @@ def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     temps = mat.lambda_star is not None
     coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
     peclet_batch = ctx.thermal and FN is not None and ctx.peclet and PECLET_COMPILED
-    if peclet_batch:  # (the compiled fixed point fills both)
-        Inv = np.empty((nr, n))
-        G = np.empty((nr, n))
-    else:
-        Inv = np.full((nr, n if ctx.peclet else 1),
-                      1.0 / (2.0 * mat.lambda_star * ctx.dx) if temps else 0.0)
-        G = np.ones((nr, n)) if ctx.peclet else None
+    Inv, G = _conductance_arrays(ctx, nr, n, peclet_batch)
     Pres = np.full(nr, np.nan)
     rounds = np.zeros(nr, dtype=np.int64)
     vl = mat.viscosity_law_tuple()
