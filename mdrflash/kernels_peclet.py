@@ -716,7 +716,10 @@ def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF,
     """:func:`joint_update` (joint rounds: ``stall`` rounds without a new smallest residual;
     force-controlled ones: :data:`FORCED_STALL` at most without a residual below
     :data:`PROGRESS` times the last that made progress) then :func:`_next_round`:
-    ``(stop, done, joint, count, best, since, z0, ns, residual)``."""
+    ``(stop, done, joint, count, best, since, z0, ns, residual, nround, z_try)``. Unless
+    ``stop``, ``nround`` counts the new round and, for a joint one, ``z_try`` is the
+    indentation of its pass (the iterate's ``u``, :func:`joint_update`) and ``th_save`` holds
+    the warm start to return to where that pass is not self-consistent."""
     action, residual, count, best, since, ns = joint_update(
         ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f, zref,
         span, tol, stall if joint else min(stall, FORCED_STALL), 1.0 if joint else PROGRESS,
@@ -724,7 +727,13 @@ def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF,
     stop, done, joint, count, best, since, z0 = _next_round(
         action, joint, nround, count, best, since, z0, z_start, th, th_save, ga, g, sites, ns,
         K, law, Kc)
-    return stop, done, joint, count, best, since, z0, ns, residual
+    z_try = z0
+    if not stop:
+        nround += 1
+        if joint:
+            z_try = zref + (ga[g.shape[0]] - 1.0) * span
+            th_save[:] = th
+    return stop, done, joint, count, best, since, z0, ns, residual, nround, z_try
 
 
 @njit(cache=True, nogil=True)
@@ -813,16 +822,13 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                                pe_max, 0.0, Gn)
             if top > pe_max:
                 return r, top
-            stop, done, joint, count, best, since, z0, ns, residual = _advance(
+            stop, done, joint, count, best, since, z0, ns, residual, nround, z_try = _advance(
                 ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
                 rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
                 th_save, g, K, law, Kc)
             if stop:
                 break
-            nround += 1
             if joint:
-                z_try = zref + (ga[n] - 1.0) * span
-                th_save[:] = th
                 Fj, dFj, Fxj, nj, stj, bj, _, _ = _kp.thermal_pass(
                     z, slopes[r], z_try, ms[r], k, trap, x0, vl, K, Kc, paper, th, w, s, f,
                     c)
@@ -930,16 +936,13 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
                                pe_max, ramp, Gn)
             if top > pe_max:
                 return r, top
-            stop, done, joint, count, best, since, z0, ns, residual = _advance(
+            stop, done, joint, count, best, since, z0, ns, residual, nround, z_try = _advance(
                 ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
                 rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
                 th_save, g, K, law, Kc)
             if stop:
                 break
-            nround += 1
             if joint:
-                z_try = zref + (ga[n] - 1.0) * span
-                th_save[:] = th
                 Fj, dFj, Fxj, Ej, stj, bj = _kc.thermal_pass(
                     z, slopes[r], z_try, ms[r], k, t0, vl, K, Kc, paper, th, w, s, f, c, L,
                     P, Sr)
