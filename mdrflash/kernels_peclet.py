@@ -146,7 +146,19 @@ def _peclet_weights(pe, lnpe0, dlnpe, npe):
 def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max, ramp, g):
     """Fill ``g`` (one factor per site, 1 outside contacts). ``part`` is ``(n, 2)`` [m] for
     the continuum scheme, empty for the paper's. Returns the largest Pe of a contact (the
-    caller refuses values above ``pe_max``; then ``g`` is incomplete).
+    caller refuses values above ``pe_max``; then ``g`` is incomplete). :func:`_factors`
+    with unit scales (the same operations: ``1.0 * x`` is ``x``)."""
+    return _factors(contact, p, 1.0, part, 1.0, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+                    pe_max, ramp, g)
+
+
+@njit(cache=True, nogil=True)
+def _factors(contact, p, pscale, part, pdx, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+             pe_max, ramp, g):
+    """:func:`site_factors` of the heat ``pscale p`` [W] and the contact parts ``pdx part``
+    [m], scaled where they are read: the continuum batch passes a state's scaled powers
+    ``P`` and parts ``S`` [dx] as they are, without filling two arrays of the ring every
+    round (``pscale * P[i]`` and ``S[i, j] * dx`` are the products that fill would store).
 
     One pass over the ring collects the contact cells; the runs are then walked on that
     list, each cell edge evaluated once (neighbouring cells of a run share theirs) and each
@@ -165,8 +177,8 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
     m = 0
     for i in range(n):
         if continuum:
-            s1 = part[i, 0]
-            s2 = part[i, 1]
+            s1 = pdx * part[i, 0]
+            s2 = pdx * part[i, 1]
             if s1 == s1 and s2 > s1:
                 cells[m] = i
                 lo[m] = (i + 1) * dx - s2
@@ -228,7 +240,7 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
         for kk in range(k0, k1 + 1):
             q = _ring(qs + kk, m)
             sh = L if cells[q] < start else 0.0
-            q1 = p[cells[q]] / dx
+            q1 = pscale * p[cells[q]] / dx
             xl = lo[q] + sh
             if xl == x_prev:
                 f0l = f0_prev
@@ -256,9 +268,9 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
             for kk in range(k0, k1 + 1):
                 q = _ring(qs + kk, m)
                 ii = cells[q]
-                w = (part[ii, 1] - part[ii, 0]) / (ramp * dx)
+                w = (pdx * part[ii, 1] - pdx * part[ii, 0]) / (ramp * dx)
                 wts[q] = w if w < 1.0 else 1.0
-                q1 = p[ii] / dx
+                q1 = pscale * p[ii] / dx
                 resp[q] = (q1 if num == t0 else abs(q1)) * d0s[q]
             gr = _mean_preserving(resp, wts, qs, k0, k1, m, den, gr)
             for kk in range(k0, k1 + 1):
@@ -703,7 +715,9 @@ def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_s
             return True, False, joint, count, best, since, z0
         # the joint rounds do not settle near the tolerance (the noise of the factors of
         # states not solved for the force): go on with force-controlled re-solves, with a
-        # fresh history
+        # fresh history (with the iterate's factors: the image of a state solved for the
+        # force; starting from the plain step instead lost 4 converged rows of 1003 on the
+        # three realisation sets)
         return False, False, False, 0, np.inf, 0, z0
     _apply(ga, g, sites, ns, g.shape[0], K, law, Kc)
     return False, False, joint, count, best, since, z0
@@ -712,18 +726,28 @@ def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_s
 @njit(cache=True, nogil=True)
 def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f,
              zref, span, tol, stall, joint, work, idx, nround, z_start, th, th_save, g, K, law,
-             Kc):
+             Kc, seen, nseen, revisit):
     """:func:`joint_update` (joint rounds: ``stall`` rounds without a new smallest residual;
     force-controlled ones: :data:`FORCED_STALL` at most without a residual below
-    :data:`PROGRESS` times the last that made progress) then :func:`_next_round`:
-    ``(stop, done, joint, count, best, since, z0, ns, residual, nround, z_try)``. Unless
-    ``stop``, ``nround`` counts the new round and, for a joint one, ``z_try`` is the
+    :data:`PROGRESS` times the last that made progress, and none that returns to an earlier
+    one, :func:`_returns`) then :func:`_next_round`:
+    ``(stop, done, joint, count, best, since, z0, ns, residual, nround, z_try, nseen)``.
+    Unless ``stop``, ``nround`` counts the new round and, for a joint one, ``z_try`` is the
     indentation of its pass (the iterate's ``u``, :func:`joint_update`) and ``th_save`` holds
-    the warm start to return to where that pass is not self-consistent."""
+    the warm start to return to where that pass is not self-consistent. ``seen[:nseen]``
+    holds ``(z0, residual)`` of the row's force-controlled rounds so far."""
     action, residual, count, best, since, ns = joint_update(
         ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f, zref,
         span, tol, stall if joint else min(stall, FORCED_STALL), 1.0 if joint else PROGRESS,
         joint, work, idx)
+    if not joint:
+        if action == GO_ON and residual > RESCUE_MAX and _returns(seen, nseen, z0, residual,
+                                                                  span, revisit):
+            action = GIVE_UP
+        if nseen < seen.shape[0]:
+            seen[nseen, 0] = z0
+            seen[nseen, 1] = residual
+            nseen += 1
     stop, done, joint, count, best, since, z0 = _next_round(
         action, joint, nround, count, best, since, z0, z_start, th, th_save, ga, g, sites, ns,
         K, law, Kc)
@@ -733,7 +757,37 @@ def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF,
         if joint:
             z_try = zref + (ga[g.shape[0]] - 1.0) * span
             th_save[:] = th
-    return stop, done, joint, count, best, since, z0, ns, residual, nround, z_try
+    return stop, done, joint, count, best, since, z0, ns, residual, nround, z_try, nseen
+
+
+#: a force-controlled round *returns* to an earlier one when its indentation is within
+#: ``REVISIT[0]`` span of that round's and its residual within ``REVISIT[1]`` of it
+#: (:func:`_returns`). Measured on the rows that cycle (paper scheme, κ = 1e-9, (v̄, F̄) =
+#: (10, 5)): the same window edge comes back to 1e-15, the edges of neighbouring contact
+#: configurations to ~1e-6 span. On 3 sets of 20 realisations × the 10 paper-scheme bench
+#: cases (600 rows, histories recorded) no row that reaches a fixed point has such a return
+#: (the round just before excluded) and the rows that end by it would have taken 614 more
+#: passes (1e-7 span: 349)
+REVISIT = (1e-5, 0.1)
+
+
+@njit(cache=True, nogil=True)
+def _returns(seen, nseen, z0, residual, span, revisit):
+    """Whether a force-controlled round at ``(z0, residual)`` returns to one of the row's
+    earlier ones (``seen[:nseen]``; ``revisit`` = :data:`REVISIT`, negative values: never):
+    its re-solve came back to the same
+    indentation (a window edge of a thermal force jump, which does not move with the
+    factors) with factors no nearer their image, so the rounds go round a cycle of contact
+    configurations. Checked only above :data:`RESCUE_MAX`, and not against the round just
+    before: two rounds in a row at one edge with the same residual (to 1e-5) can be followed by
+    convergence (a row of 40 realisations, n = 2048, paper, κ = 1e-9, (v̄, F̄) = (10, 5): 5.7e-3
+    twice, then 2.5e-9)."""
+    dz, dr = revisit
+    for q in range(nseen - 1):  # not the round just before (see above)
+        if (abs(seen[q, 0] - z0) <= dz * span
+                and abs(seen[q, 1] - residual) <= dr * residual):
+            return True
+    return False
 
 
 @njit(cache=True, nogil=True)
@@ -755,8 +809,8 @@ def _store(out, bad, Pres, rounds, r, z0, F, Fx, third, passes, st, done, b, res
 @njit(cache=True, nogil=True)
 def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit, tau0, dt,
                       dissipated, cth, th_max, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                      pe_max, law, T0, tol, max_rounds, depth, stall, W, S, Fo, C, Theta, out,
-                      bad, G, Pres, rounds, Inv):
+                      pe_max, law, T0, tol, max_rounds, depth, stall, revisit, W, S, Fo, C,
+                      Theta, out, bad, G, Pres, rounds, Inv):
     """Péclet-aware coupled rows of the paper scheme, in one compiled call.
 
     On entry ``W, Fo, C`` and ``out`` hold each row's isothermal state; per row: one
@@ -777,6 +831,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     Kc = np.full(n, K)
     p = np.empty(n)
     ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
+    seen = np.empty((max_rounds, 2))  # (z0, residual) of a row's force-controlled rounds
     lam1 = _lam_eff(1.0, law)
     edges = np.full(5, np.nan)  # window of the last thermal force jump (solve_force_thermal)
     ns = 0
@@ -809,6 +864,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
             dF = np.inf
         passes += out[r, 4]
         count, best, since, residual, nround, done = 0, np.inf, 0, np.nan, 0, False
+        nseen = 0
         zref = z0
         span = z[ms[r]] - np.min(z)
         for _ in range(max_rounds):
@@ -822,10 +878,11 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                                pe_max, 0.0, Gn)
             if top > pe_max:
                 return r, top
-            stop, done, joint, count, best, since, z0, ns, residual, nround, z_try = _advance(
+            (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
+             nseen) = _advance(
                 ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
                 rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
-                th_save, g, K, law, Kc)
+                th_save, g, K, law, Kc, seen, nseen, revisit)
             if stop:
                 break
             if joint:
@@ -848,21 +905,12 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     return -1, 0.0
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _heat_parts(P, S, pscale, dx, p, part):
-    """A continuum state's site powers ``p = pscale P`` [W] and contact parts ``S dx`` [m]."""
-    for i in range(P.shape[0]):
-        p[i] = pscale * P[i]
-        part[i, 0] = S[i, 0] * dx
-        part[i, 1] = S[i, 1] * dx
-
-
 @njit(cache=True, nogil=True)
 def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rtol, maxit,
                           th_min, th_max, pscale, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                          pe_max, ramp, law, tol, max_rounds, depth, stall, W, Fo, C, Lo, Po,
-                          So, Theta, out, bad, G, Pres, rounds, Inv, tau0, T0, Tau, Pw, Tt,
-                          summ):
+                          pe_max, ramp, law, tol, max_rounds, depth, stall, revisit, W, Fo, C,
+                          Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, tau0, T0, Tau, Pw,
+                          Tt, summ):
     """Péclet-aware coupled rows of the continuum scheme, in one compiled call.
 
     Per row: the isothermal state as in
@@ -879,9 +927,8 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
     nr, n = Z.shape
     s = np.empty(n)
     Kc = np.empty(n)
-    p = np.empty(n)
-    part = np.empty((n, 2))
     ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
+    seen = np.empty((max_rounds, 2))  # (z0, residual) of a row's force-controlled rounds
     ns = 0
     for r in range(nr):
         z = Z[r]
@@ -899,9 +946,8 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
         F, dF, _, _, _ = _kc.ring_pass(z, slopes[r], z0, m, t0, k, w, f, c, L, P, Sr, paper)
         if F != FN[r]:
             z0 = _kc._next_z0_power(z0, F, dF, FN[r], -z[m], -z[m], 0.0, np.inf, np.inf, np.inf)
-        _heat_parts(P, Sr, pscale, dx, p, part)
-        top = site_factors(c, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min, pe_max,
-                           ramp, g)
+        top = _factors(c, P, pscale, Sr, dx, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
+                       pe_max, ramp, g)
         if top > pe_max:
             return r, top
         site_couplings(g, K, law, Kc)
@@ -925,21 +971,22 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
             dF = np.inf
         passes += passes0
         count, best, since, residual, nround, done = 0, np.inf, 0, np.nan, 0, False
+        nseen = 0
         zref = z0
         span = z[ms[r]] - np.min(z)
         for _ in range(max_rounds):
             if not _status_ok(st):
                 done = True
                 break
-            _heat_parts(P, Sr, pscale, dx, p, part)
-            top = site_factors(c, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                               pe_max, ramp, Gn)
+            top = _factors(c, P, pscale, Sr, dx, dx, v0, kappa, lnpe0, dlnpe, dyn,
+                           signed_min, pe_max, ramp, Gn)
             if top > pe_max:
                 return r, top
-            stop, done, joint, count, best, since, z0, ns, residual, nround, z_try = _advance(
+            (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
+             nseen) = _advance(
                 ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
                 rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
-                th_save, g, K, law, Kc)
+                th_save, g, K, law, Kc, seen, nseen, revisit)
             if stop:
                 break
             if joint:

@@ -47,6 +47,10 @@ PECLET_TOL = 1e-9
 #: reference loop _peclet_loop: this many without halving it)
 PECLET_DEPTH = 3
 PECLET_STALL = 8
+#: end the compiled fixed point's force-controlled rounds that return to an earlier round's
+#: indentation and residual (:func:`mdrflash.kernels_peclet._returns`: the rounds cycle
+#: through contact configurations); False keeps them going until the stall rules
+PECLET_RETURNS = True
 #: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
 #: (:func:`mdrflash.kernels_peclet.peclet_rows_paper` / ``peclet_rows_continuum``); False runs
 #: the plain-Python loop :func:`_peclet_loop` (the reference the tests compare it with)
@@ -530,6 +534,13 @@ def _peclet_kernel_args(ctx):
             conduction.SIGNED_HEAT_MIN, conduction.PECLET_CHAIN_MAX)
 
 
+def _revisit():
+    """The return rule of the compiled fixed point's force-controlled rounds
+    (:data:`mdrflash.kernels_peclet.REVISIT`; :data:`PECLET_RETURNS` False: off)."""
+    from .kernels_peclet import REVISIT
+    return (float(REVISIT[0]), float(REVISIT[1])) if PECLET_RETURNS else (-1.0, -1.0)
+
+
 def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad, G, Inv):
     """Péclet-aware coupled rows of the paper scheme from their isothermal states (in ``W,
     Fo, C, out``): :func:`mdrflash.kernels_peclet.peclet_rows_paper` (fills the factors ``G``
@@ -546,8 +557,8 @@ def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad,
         ctx.coupling, ctx.power == "paper", FN, ctx.rtol, MAX_PASSES, ctx.tau0, ctx.dt,
         ctx.power == "dissipated", 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0),
         _warm_start_max(mat), *_peclet_kernel_args(ctx), mat.conductivity_law_tuple(), mat.T0,
-        PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, W, S, Fo, C, Theta, out, bad, G,
-        Pres, rounds, Inv)
+        PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, _revisit(), W, S, Fo, C, Theta,
+        out, bad, G, Pres, rounds, Inv)
     if r_bad >= 0:
         conduction.check_chain_peclet(pe)
     return Pres, rounds
@@ -571,9 +582,9 @@ def _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo, Po, So, The
         rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling, ctx.power == "paper", FN,
         max(ctx.rtol, WARM_START_RTOL), ctx.rtol, MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat),
         ctx.k / ctx.dt, *_peclet_kernel_args(ctx), conduction.PARTIAL_RAMP,
-        mat.conductivity_law_tuple(), PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, W,
-        Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, ctx.tau0, mat.T0, Tau, Pw, Tt,
-        summ)
+        mat.conductivity_law_tuple(), PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL,
+        _revisit(), W, Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, ctx.tau0, mat.T0,
+        Tau, Pw, Tt, summ)
     if r_bad >= 0:
         conduction.check_chain_peclet(pe)
     return Pres, rounds

@@ -249,3 +249,50 @@ def test_thermal_jump_rows_keep_the_winkler_window(compiled, monkeypatch):
         assert p.peclet_residual <= solver.PECLET_TOL and p.peclet_rounds >= 1
         assert np.max(p.peclet_factor) > 1.0
         assert abs(p.indentation - w.indentation) <= 1e-4 * (z.max() - z.min())
+
+
+def test_return_to_an_earlier_round_is_recognised():
+    """``_returns``: a force-controlled round at an earlier round's indentation (within
+    REVISIT[0] span) with its residual (within REVISIT[1]); never the round just before,
+    never with the rule off (negative tolerances)."""
+    dz, dr = kernels_peclet.REVISIT
+    span = 4e-6
+    seen = np.array([[-1.7e-6, 0.8], [-1.69e-6, 0.3], [-1.71e-6, 0.5], [0.0, 0.0]])
+    rv = kernels_peclet.REVISIT
+    assert kernels_peclet._returns(seen, 3, -1.7e-6 + 0.5 * dz * span, 0.8 * (1 + 0.5 * dr),
+                                   span, rv)
+    assert not kernels_peclet._returns(seen, 3, -1.7e-6 + 2 * dz * span, 0.8, span, rv)
+    assert not kernels_peclet._returns(seen, 3, -1.7e-6, 0.8 * (1 + 2 * dr), span, rv)
+    # the last recorded round (here: the third) is not compared
+    assert not kernels_peclet._returns(seen, 3, -1.71e-6, 0.5, span, rv)
+    assert kernels_peclet._returns(seen, 4, -1.71e-6, 0.5, span, rv)
+    assert not kernels_peclet._returns(seen, 3, -1.7e-6, 0.8, span, (-1.0, -1.0))
+
+
+def test_rows_that_cycle_end_at_their_first_return(monkeypatch):
+    """Paper scheme, κ = 1e-9, (v̄, F̄) = (3, 5): rows whose force-controlled rounds go round
+    a cycle of thermal-jump windows (realisations 10, 27, 38 of 40 at n = 2048, found by
+    comparing the two settings) end when a round returns to an earlier one, with fewer
+    passes than under the stall rules alone and the same status (iteration_limit, residual
+    above RESCUE_MAX); every other row is the same state, bit for bit."""
+    seeds = (0, 1, 2, 3, 4, 5, 10, 27, 38)
+    Z = np.stack([profile(2048, 0.7, seed=s) for s in seeds])
+    kw = dict(vbar=3.0, Fbar=5.0, isothermal=False, strict=False, conductance="peclet")
+    runs = {}
+    for on in (True, False):
+        monkeypatch.setattr(solver, "PECLET_RETURNS", on)
+        runs[on] = m.slide(Z, DX, mat(diffusivity=1e-9), **kw)
+    ended = 0
+    for a, b in zip(runs[True], runs[False]):
+        if a.iterations != b.iterations:
+            ended += 1
+            assert a.iterations < b.iterations and a.peclet_rounds < b.peclet_rounds
+            assert a.status.label == b.status.label == "iteration_limit"
+            assert a.peclet_residual > kernels_peclet.RESCUE_MAX
+        else:
+            assert a.status.label == b.status.label and a.peclet_rounds == b.peclet_rounds
+            np.testing.assert_array_equal(a.indentation, b.indentation)  # NaN where failed
+            np.testing.assert_array_equal(a.T, b.T)
+            np.testing.assert_array_equal(a.peclet_factor, b.peclet_factor)
+    assert ended >= 2
+    assert sum(r.status.label != "iteration_limit" for r in runs[True]) >= 3
