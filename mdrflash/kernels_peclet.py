@@ -775,13 +775,12 @@ REVISIT = (1e-5, 0.1)
 def _returns(seen, nseen, z0, residual, span, revisit):
     """Whether a force-controlled round at ``(z0, residual)`` returns to one of the row's
     earlier ones (``seen[:nseen]``; ``revisit`` = :data:`REVISIT`, negative values: never):
-    its re-solve came back to the same
-    indentation (a window edge of a thermal force jump, which does not move with the
-    factors) with factors no nearer their image, so the rounds go round a cycle of contact
-    configurations. Checked only above :data:`RESCUE_MAX`, and not against the round just
-    before: two rounds in a row at one edge with the same residual (to 1e-5) can be followed by
-    convergence (a row of 40 realisations, n = 2048, paper, κ = 1e-9, (v̄, F̄) = (10, 5): 5.7e-3
-    twice, then 2.5e-9)."""
+    its re-solve came back to the same indentation (a window edge of a thermal force jump,
+    which does not move with the factors) with factors no nearer their image, so the rounds
+    go round a cycle of contact configurations. The caller checks it only above
+    :data:`RESCUE_MAX`; the round just before is not compared: two rounds in a row at one
+    edge with the same residual (to 1e-5) can be followed by convergence (one row of 40,
+    n = 2048, paper scheme, κ = 1e-9, (v̄, F̄) = (10, 5): 5.7e-3 twice, then 2.5e-9)."""
     dz, dr = revisit
     for q in range(nseen - 1):  # not the round just before (see above)
         if (abs(seen[q, 0] - z0) <= dz * span
