@@ -530,12 +530,14 @@ def _reset(sites, slot_of, ns, ga, Kc, K):
 
 
 @njit(cache=True, nogil=True)
-def _workspace(n, depth):
+def _workspace(n, depth, max_rounds):
     """Work arrays of the fixed point of a batch of rows: ``(ga, Hc, HGc, sites, slot_of,
-    work, idx, Gn, th_save)`` (:func:`joint_update`)."""
+    work, idx, Gn, th_save, seen)`` (:func:`joint_update`; ``seen``: ``(z0, residual)`` of a
+    row's force-controlled rounds, :func:`_advance`)."""
     return (np.ones(n + 1), np.empty((n + 1, depth + 1)), np.empty((n + 1, depth + 1)),
             np.empty(n + 1, dtype=np.int64), np.full(n + 1, -1, dtype=np.int64),
-            np.empty((2, n + 1)), np.empty(n + 1, dtype=np.int64), np.empty(n), np.empty(n))
+            np.empty((2, n + 1)), np.empty(n + 1, dtype=np.int64), np.empty(n), np.empty(n),
+            np.empty((max_rounds, 2)))
 
 
 @njit(cache=True, nogil=True)
@@ -829,8 +831,8 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     no_part = np.empty((0, 2))
     Kc = np.full(n, K)
     p = np.empty(n)
-    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
-    seen = np.empty((max_rounds, 2))  # (z0, residual) of a row's force-controlled rounds
+    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save, seen = _workspace(n, depth,
+                                                                           max_rounds)
     lam1 = _lam_eff(1.0, law)
     edges = np.full(5, np.nan)  # window of the last thermal force jump (solve_force_thermal)
     ns = 0
@@ -926,8 +928,8 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
     nr, n = Z.shape
     s = np.empty(n)
     Kc = np.empty(n)
-    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save = _workspace(n, depth)
-    seen = np.empty((max_rounds, 2))  # (z0, residual) of a row's force-controlled rounds
+    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save, seen = _workspace(n, depth,
+                                                                           max_rounds)
     ns = 0
     for r in range(nr):
         z = Z[r]
