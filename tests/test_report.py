@@ -22,9 +22,10 @@ COMMIT = re.compile(r"[0-9a-f]{40}(-dirty)?")
 
 
 @pytest.fixture(scope="session")
-def report_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report") / "quick"
-    code = main(["report", "--quick", "--out", str(out)])
+def report_dir(quick_report):
+    """``mdrflash report --quick``'s output directory and exit code (``conftest.quick_report``,
+    shared with tests/test_validation.py)."""
+    out, code, _ = quick_report
     return out, code
 
 

@@ -33,11 +33,12 @@ def test_scripts_import_each_other_relatively():
 
 
 @pytest.fixture(scope="session")
-def quick_results():
-    """Every script's ``run(quick=True)``; sweeps shared through the in-memory cache."""
-    import importlib
-    return {name: importlib.import_module(f"validation.{name}").run(quick=True)
-            for name in SCRIPTS}
+def quick_results(quick_report):
+    """Every script's ``run(quick=True)``, as the quick report ran it (``conftest.quick_report``:
+    ``mdrflash report --quick``, one computation shared with tests/test_report.py)."""
+    out, _, results = quick_report
+    assert list(results) == list(SCRIPTS)
+    return results
 
 
 def _check(res, name):
