@@ -55,8 +55,10 @@ def pytest_collection_modifyitems(config, items):
     """``--dist loadgroup`` as ``loadfile``: each test file is a group of its own, except the
     files of :data:`QUICK_REPORT_FILES`, which share one group (and so one worker and one
     :func:`quick_report`)."""
-    if getattr(config.option, "dist", None) != "loadgroup":
-        return  # one process (-n 0, -p no:xdist) or another distribution mode
+    # in an xdist worker ``dist`` reads "no" and ``loadgroup`` says how the run distributes
+    if not (getattr(config.option, "loadgroup", False)
+            or getattr(config.option, "dist", None) == "loadgroup"):
+        return  # without pytest-xdist (-p no:xdist) or another distribution mode
     for item in items:
         path = item.path
         group = "quick-report" if path.name in QUICK_REPORT_FILES else str(

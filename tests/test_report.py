@@ -12,6 +12,7 @@ import re
 import numpy as np
 import pytest
 
+import validation
 from mdrflash import analytic, paper
 from mdrflash.cli import main
 from validation import _common as C
@@ -81,12 +82,18 @@ def test_solve_counts_per_scheme(report_dir):
     assert "[paper] is the paper's site scheme" in _unescape(first)
 
 
-def test_quick_wall_time(report_dir):
+def test_timings_are_recorded(report_dir):
+    """The run's wall time and every script's timings are in its provenance, and they add up:
+    the scripts run one after the other inside the run (no bound on the times themselves: a
+    test must not depend on the machine's load; the quick budget is benchmarked by running
+    the README's command)."""
     out, _ = report_dir
-    prov = json.loads((out / "provenance.json").read_text())
-    # the quick budget is 3 min on 2 cores (the run's wall time is in its provenance);
-    # here only a loose bound that also holds on a busy machine
-    assert prov["timings"]["wall_s"] < 600.0
+    tim = json.loads((out / "provenance.json").read_text())["timings"]
+    scripts = [v for k, v in tim.items() if k != "wall_s"]
+    assert len(scripts) == len(validation.SCRIPTS)
+    for t in scripts:
+        assert 0.0 < t["plot_s"] < t["total_s"]
+    assert sum(t["total_s"] for t in scripts) <= tim["wall_s"]
 
 
 def test_headline_equals_checks_file(report_dir, checks):

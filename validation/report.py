@@ -420,7 +420,8 @@ def build_report(out, *, quick=True, workers=None, only=None, log=None):
     out : str or Path
         Output directory (created; an existing one is reused, its sweeps resumed).
     quick : bool
-        Fewer realisations and grid points, same code path (< 3 min on 2 cores).
+        Fewer realisations and grid points, same code path (one process; about
+        3.5 min once the numba kernels are compiled, a first run compiles them too: ~8 min).
     workers : int, optional
         Process-pool size of the sweeps (default: serial for quick, ``os.cpu_count()`` for
         full).
@@ -665,7 +666,8 @@ def run_cli(argv=None, prog="python -m validation.report"):
                "code 0 when every check passes, 1 otherwise.")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--quick", action="store_true",
-                   help="fewer realisations and grid points, same code path (< 3 min on 2 cores)")
+                   help="fewer realisations and grid points, same code path (one process: "
+                        "about 3.5 min with the numba kernels compiled, ~8 min for a first run)")
     g.add_argument("--full", action="store_true",
                    help="paper scale (200 realisations, 16 x 16 maps); sweeps are checkpointed "
                         "in DIR/data/sweeps and resumed by a rerun")
