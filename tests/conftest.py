@@ -9,8 +9,9 @@ from mdrflash import paper
 
 # Property tests draw the same examples on every run (a clean clone must pass every time);
 # HYPOTHESIS_PROFILE=explore draws new ones (a failure found so is added as a fixed case).
-settings.register_profile("deterministic", derandomize=True, database=None)
-settings.register_profile("explore", derandomize=False)
+# Neither has Hypothesis' per-example deadline: a test must not depend on the machine's load.
+settings.register_profile("deterministic", derandomize=True, database=None, deadline=None)
+settings.register_profile("explore", derandomize=False, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 DX = paper.DX

@@ -127,12 +127,12 @@ def test_console_script_subprocess(zfile):
     """The installed entry point behaves as main() (exit code, JSON on stdout)."""
     p = subprocess.run([sys.executable, "-m", "mdrflash.cli", "slide", "--profile", str(zfile),
                         *SLIDE, "--vbar", "1", "--Fbar", "1", "--isothermal", "--json"],
-                       capture_output=True, text=True, timeout=120)
+                       capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert KEYS <= set(json.loads(p.stdout))
     p = subprocess.run([sys.executable, "-m", "mdrflash.cli", "slide", "--profile", str(zfile),
                         *SLIDE, "--vbar", "0", "--Fbar", "1", "--isothermal"],
-                       capture_output=True, text=True, timeout=120)
+                       capture_output=True, text=True, timeout=600)
     assert p.returncode == 2 and p.stderr.count("\n") == 1
 
 

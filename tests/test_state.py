@@ -62,7 +62,7 @@ def test_cli_save(tmp_path):
     cmd = [sys.executable, "-m", "mdrflash.cli", "slide", "--profile", str(zf), "--dx", str(DX),
            "--shear-modulus", "1e6", "--viscosity", "1e4", "--vbar", "1", "--Fbar", "5",
            "--lambda-star", "1e-6", "--scheme", "continuum", "--save", str(out), "--json"]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     q = m.load_state(out)

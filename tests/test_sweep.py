@@ -429,7 +429,7 @@ def _interrupt(tmp_path, sig, chunks_before=CHUNKS_BEFORE):
         line = proc.stdout.readline()            # blocks until the helper is parked
         assert line.strip() == b"blocked", (line, proc.communicate())
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=600)  # a hang guard
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -573,8 +573,10 @@ def test_killed_process_pool_sweep_resumes(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "mdrflash.cli", "sweep", cfg, "--out", out,
                              "--workers", "2", "--chunk-realisations", "10", "--no-progress"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # the limits below are hang guards, not timings: a loaded machine with a fresh numba
+    # cache compiles the kernels in each pool worker before the first checkpoint
     t0, kids = time.monotonic(), []
-    while time.monotonic() - t0 < 120:
+    while time.monotonic() - t0 < 600:
         kids = _descendants(proc.pid) or kids
         if os.path.isdir(chunk_dir) and sum(f.endswith(".npz") for f in os.listdir(chunk_dir)):
             break
@@ -582,7 +584,7 @@ def test_killed_process_pool_sweep_resumes(tmp_path):
     proc.kill()
     proc.wait(30)
     assert kids, "the pool's worker processes were not seen"
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 120
     while any(_alive(k) for k in kids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(_alive(k) for k in kids), "orphaned worker processes"

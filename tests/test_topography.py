@@ -385,7 +385,7 @@ def test_plain_arrays_work_without_surfacetopography(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     out = subprocess.run([sys.executable, "-c", code, str(fake)], capture_output=True,
-                         text=True, env=env, timeout=300)
+                         text=True, env=env, timeout=600)
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("OptionalDependencyError") and "[topography]" in out.stdout
 

@@ -143,13 +143,13 @@ def test_cli_wlf_and_bad_constants(tmp_path):
             "--shear-modulus", "1e6", "--viscosity", "1e4", "--vbar", "1", "--Fbar", "5",
             "--lambda-star", "1e-6", "--json"]
     ok = subprocess.run(base + ["--wlf", str(C1), str(C2), str(TG)], capture_output=True,
-                        text=True, timeout=300)
+                        text=True, timeout=600)
     assert ok.returncode == 0, ok.stderr
     bad = subprocess.run(base + ["--wlf", str(C1), "-3", str(TG)], capture_output=True,
-                         text=True, timeout=300)
+                         text=True, timeout=600)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
     assert "wlf_c2" in bad.stderr
     sing = subprocess.run(base + ["--wlf", str(C1), str(C2), "400"], capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=600)
     assert sing.returncode == 2 and "singularity" in sing.stderr
     assert math.isfinite(float(__import__("json").loads(ok.stdout)["dT_flash"]))

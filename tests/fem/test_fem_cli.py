@@ -92,7 +92,7 @@ def test_subprocess_exit_code_and_stderr():
         [sys.executable, "-m", "fem_reference.cli", "disk", "--peclet", "-3", "--json"],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=600,
     )
     assert proc.returncode == 2
     assert proc.stdout == ""
@@ -101,6 +101,6 @@ def test_subprocess_exit_code_and_stderr():
 
 @pytest.mark.skipif(shutil.which("fem-reference") is None, reason="console script not installed (pip install -e .)")
 def test_console_script():
-    proc = subprocess.run(["fem-reference", "two-body", "--lambda1", "1", "--lambda2", "1", "--json"], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(["fem-reference", "two-body", "--lambda1", "1", "--lambda2", "1", "--json"], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0
     assert json.loads(proc.stdout)["conductance_ratio"] == pytest.approx(1.0, rel=5e-3)
