@@ -36,7 +36,7 @@ def test_scripts_import_each_other_relatively():
 def quick_results(quick_report):
     """Every script's ``run(quick=True)``, as the quick report ran it (``conftest.quick_report``:
     ``mdrflash report --quick``, one computation shared with tests/test_report.py)."""
-    out, _, results = quick_report
+    _, _, results = quick_report
     assert list(results) == list(SCRIPTS)
     return results
 
