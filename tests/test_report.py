@@ -85,8 +85,8 @@ def test_solve_counts_per_scheme(report_dir):
 def test_timings_are_recorded(report_dir):
     """The run's wall time and every script's timings are in its provenance, and they add up:
     the scripts run one after the other inside the run (no bound on the times themselves: a
-    test must not depend on the machine's load; the quick budget is benchmarked by running
-    the README's command)."""
+    test must not depend on the machine's load; the quick run's time, stated in --quick's
+    help, is measured by running the README's command, not here)."""
     out, _ = report_dir
     tim = json.loads((out / "provenance.json").read_text())["timings"]
     scripts = [v for k, v in tim.items() if k != "wall_s"]
