@@ -67,6 +67,16 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
                 tw, rw, tp, rp = best_pair(lambda kw=kw: slide(Z, dx, mat, **kw),
                                            lambda kw=kw, mp=mat_p: slide(Z, dx, mp, conductance="peclet", **kw),
                                            repeat)
+                plain = {}
+                if scheme == "continuum" and not iso:
+                    # the same solve with the plain images on the partial cells (no Newton
+                    # step), timed alternately with the default one
+                    tn, _, tq, rq = best_pair(
+                        lambda kw=kw, mp=mat_p: slide(Z, dx, mp, conductance="peclet", **kw),
+                        lambda kw=kw, mp=mat_p: _plain_images(Z, dx, mp, kw), repeat)
+                    plain = dict(plain_images_ms=tq / len(Z) * 1e3, newton_gain=tq / tn,
+                                 iterations_plain_images=float(np.mean([r.iterations for r in rq])),
+                                 not_converged_plain_images=int(sum(not r.converged for r in rq)))
                 rounds = fixed_point_rounds(rp)
                 extra = float(np.mean([p.iterations - w.iterations for p, w in zip(rp, rw)]))
                 both = [(p, w) for p, w in zip(rp, rw) if p.converged and w.converged]
@@ -85,8 +95,18 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
                     passes_per_round=extra / rounds[0] if rounds[0] > 0 else float("nan"),
                     passes_ratio_converged=passes_conv,
                     factor_max=float(np.max([np.max(r.peclet_factor) for r in rp if r.peclet_factor is not None])),
-                    flash_ratio=_median_flash_ratio(rp, rw)))
+                    flash_ratio=_median_flash_ratio(rp, rw), **plain))
     return rows
+
+
+def _plain_images(Z, dx, mat_p, kw):
+    """``slide`` with ``solver.PECLET_NEWTON = False`` (the partial cells' plain images)."""
+    from mdrflash import solver
+    solver.PECLET_NEWTON = False
+    try:
+        return slide(Z, dx, mat_p, conductance="peclet", **kw)
+    finally:
+        solver.PECLET_NEWTON = True
 
 
 def main(argv=None):
@@ -119,6 +139,13 @@ def main(argv=None):
             f"{r['not_converged_winkler']:>5d}/{r['not_converged_peclet']:<5d}  {r['factor_max']:6.2f} "
             f"{r['flash_ratio']:9.3f} {r['rounds_mean']:5.1f}/{r['rounds_max']:<4d} {r['passes_per_round']:10.2f} "
             f"{r['passes_ratio_converged']:15.2f}")
+    say("continuum, the partial cells' Newton step (kernels_peclet.partial_images) against the plain images, "
+        "timed alternately: time plain/Newton, passes Newton/plain, not converged Newton/plain")
+    for r in ratios:
+        if "newton_gain" in r:
+            say(f"  {r['kappa']:6.0e} vbar={r['vbar']:g} Fbar={r['Fbar']:g}: {r['newton_gain']:5.2f}  "
+                f"{r['iterations_peclet']:5.1f}/{r['iterations_plain_images']:<5.1f} "
+                f"{r['not_converged_peclet']}/{r['not_converged_plain_images']}")
     for r in ratios:
         if r["not_converged_peclet"]:
             say(f"  kappa={r['kappa']:g} {r['scheme']} vbar={r['vbar']:g} Fbar={r['Fbar']:g}: Péclet statuses "

@@ -149,12 +149,12 @@ def site_factors(contact, p, part, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
     caller refuses values above ``pe_max``; then ``g`` is incomplete). :func:`_factors`
     with unit scales (the same operations: ``1.0 * x`` is ``x``)."""
     return _factors(contact, p, 1.0, part, 1.0, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                    pe_max, ramp, g)
+                    pe_max, ramp, g, np.empty(contact.shape[0] + 1, dtype=np.int64))
 
 
 @njit(cache=True, nogil=True)
 def _factors(contact, p, pscale, part, pdx, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-             pe_max, ramp, g):
+             pe_max, ramp, g, cells):
     """:func:`site_factors` of the heat ``pscale p`` [W] and the contact parts ``pdx part``
     [m], scaled where they are read: the continuum batch passes a state's scaled powers
     ``P`` and parts ``S`` [dx] as they are, without filling two arrays of the ring every
@@ -164,14 +164,14 @@ def _factors(contact, p, pscale, part, pdx, dx, v0, kappa, lnpe0, dlnpe, dyn, si
     list, each cell edge evaluated once (neighbouring cells of a run share theirs) and each
     contact's Péclet interpolation once: the same values as :func:`_F` at every edge. (It
     is evaluated every round of the fixed point: on states with a few % of the sites in
-    contact this is 3-5 times cheaper than walking the whole ring.)"""
+    contact this is 3-5 times cheaper than walking the whole ring.) ``cells`` (n + 1 entries)
+    receives the contact cells in ascending site order, their number in ``cells[n]``."""
     n = contact.shape[0]
     continuum = part.shape[0] == n
     npe, nb1 = dyn.shape
     nb = nb1 - 1
     for i in range(n):
         g[i] = 1.0
-    cells = np.empty(n, dtype=np.int64)  # the contact cells, in ascending site order
     lo = np.empty(n)
     hi = np.empty(n)
     m = 0
@@ -189,6 +189,7 @@ def _factors(contact, p, pscale, part, pdx, dx, v0, kappa, lnpe0, dlnpe, dyn, si
             lo[m] = i * dx - 0.5 * dx
             hi[m] = i * dx + 0.5 * dx
             m += 1
+    cells[n] = m
     if m == 0:
         return 0.0
     # the walk starts after the first site i not linked to i + 1 (linked: both are cells
@@ -444,7 +445,8 @@ def anderson_push_step(Hg, HG, count, g, G, cand, out):
 # together (docs: model/heat-3d, "Cost of the fixed point"). The plain-Python loop
 # :func:`mdrflash.solver._peclet_loop` (a force-controlled re-solve every round) is the
 # reference they are tested against (tests/test_peclet_fused.py) and solves the rows at a
-# given indentation.
+# given indentation. The continuum's compiled fixed point mixes the partial cells' Newton
+# images (:func:`partial_images`) in place of theirs; the reference loop mixes the plain ones.
 
 from . import kernels as _kp  # noqa: E402  (the thermal kernels of the two schemes)
 from . import kernels_continuum as _kc  # noqa: E402
@@ -475,6 +477,20 @@ RESCUE_MAX = 1e-3
 #: 6 of :data:`mdrflash.solver.PECLET_STALL`'s 8 (4 lost a row that converges in round 39;
 #: paper κ = 1e-9, (10, 5): 45 -> 40 passes a row; converged rows: :data:`PROGRESS`)
 FORCED_STALL = 6
+#: the partial cells' local Newton step (continuum scheme, :func:`partial_images`): the
+#: relative change of a cell's factor by which the slope of its image is differenced, and
+#: the interval the slope is clipped to (the step divides the plain one by ``1 - D``)
+NEWTON_DG = 1e-6
+NEWTON_CLIP = (-10.0, 0.5)
+#: a cell's slope is re-differenced once its part has moved by more than this [dx] or its
+#: factor by more than this (relative) since it last was (0.1 or 0.2: one converged row
+#: fewer and 1-1.3 % more continuum passes on the status sweep, 3 realisation sets x the 20
+#: cases of benchmarks/bench_peclet.py)
+NEWTON_REUSE = 0.05
+#: slopes smaller than this in size are not used (against the plain images on the status
+#: sweep: 0, every partial cell, one converged row lost; 0.05 one lost; 0.1 one gained; 0.2
+#: the same rows, 1 % more passes than 0.1)
+NEWTON_DMIN = 0.1
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -540,9 +556,99 @@ def _workspace(n, depth, max_rounds):
             np.empty((max_rounds, 2)))
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _segment_part(z, z0, m, i, t0, vl, Ki, paper, th, w, c):
+    """The contact part ``s2 - s1`` [dx] of segment ``i`` re-solved at coupling ``Ki`` with
+    the inflow the last pass gave it (site ``i + 1``'s vertex, out-state and contact flag;
+    for ``i = m - 1`` the pass's start, in contact at the vertex ``m``), from the warm start
+    ``th[i]``; 0 where it is free throughout, NaN where the segment has no root."""
+    n = z.shape[0]
+    if i == m - 1:
+        da = z[m] + z0
+        wa = da
+        inc = True
+    else:
+        j = i + 1 if i + 1 < n else 0
+        da = z[j] + z0
+        wa = w[j]
+        inc = c[j]
+    di = z[i] + z0
+    out = _kc._thermal_segment(da, di, di - da, wa, 0.0, inc, t0, 1.0 / t0, vl, Ki, paper, th[i])
+    if not out[1]:
+        return np.nan
+    s1 = out[10]
+    s2 = out[11]
+    return s2 - s1 if s1 >= 0.0 and s2 > s1 else 0.0
+
+
 @njit(cache=True, nogil=True)
-def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN,
-                 tol_f, zref, span, tol, stall, progress, joint, work, idx):
+def partial_images(G, g, cells, z, z0, m, t0, vl, K, law, paper, th, w, c, S, ramp, dg_rel,
+                   clip_lo, clip_hi, reuse, dmin, cache, tidx, tval):
+    """The partial cells' local Newton step of the continuum fixed point (docs: model/heat-3d,
+    "Cost of the fixed point"): replaces, in ``G`` (:func:`_factors` of the pass's state at
+    the factors ``g``; ``cells`` its list of the contact cells, their number in
+    ``cells[n]``), the images of the partial cells by their Newton images, and returns
+    their number ``nt`` with their indices and true images in ``tidx[:nt]``, ``tval[:nt]``
+    (for :func:`joint_update`'s residual).
+
+    A partial cell (contact part ``L_i < ramp dx``) has the image ``G_i = 1 + (g_r - 1) w_i``,
+    ``w_i = L_i/(ramp dx)``, and its part depends on its own factor through its coupling.
+    With the contact's factor ``g_r`` and the segment's inflow held as the pass left them,
+    the slope ``D_i = (g_r - 1) dw_i/dg_i`` is differenced (relative step ``dg_rel``) from one
+    re-solve of the segment (:func:`_segment_part`) against its stored part; where
+    ``|D_i| >= dmin``, ``D_i`` clipped to ``[clip_lo, clip_hi]``, the image becomes
+    ``g_i + (G_i - g_i)/(1 - D_i)``: the root of the cell's own equation ``G_i(g_i) = g_i`` to
+    first order. The fixed points are those of ``G`` (the Newton image is ``g_i`` exactly where
+    ``G_i = g_i``), whatever the slopes. ``cache`` (3 rows, NaN in row 0 for none) keeps each
+    cell's ``dw/dg`` with the part and factor it was differenced at; it is reused while the
+    part is within ``reuse`` [dx] and the factor within ``reuse`` (relative) of those."""
+    n = G.shape[0]
+    nt = 0
+    for q in range(cells[n]):
+        i = cells[q]
+        s1 = S[i, 0]
+        s2 = S[i, 1]
+        if not (s1 == s1 and s2 > s1):
+            continue
+        part = s2 - s1
+        wt = part / ramp
+        Gi = G[i]
+        if wt >= 1.0 or Gi == 1.0:
+            continue
+        gi = g[i]
+        if abs(part - cache[0, i]) <= reuse and abs(gi - cache[1, i]) <= reuse * gi:
+            slope = cache[2, i]
+        else:
+            dg = dg_rel * gi
+            up = _segment_part(z, z0, m, i, t0, vl, _coupling(gi + dg, K, law), paper, th, w,
+                               c)
+            slope = (min(up / ramp, 1.0) - wt) / dg
+            cache[0, i] = part
+            cache[1, i] = gi
+            cache[2, i] = slope
+        D = (Gi - 1.0) / wt * slope
+        if not abs(D) >= dmin:
+            continue
+        D = min(max(D, clip_lo), clip_hi)
+        tidx[nt] = i
+        tval[nt] = Gi
+        nt += 1
+        G[i] = gi + (Gi - gi) / (1.0 - D)
+    return nt
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _swap(G, tidx, tval, nt):
+    for k in range(nt):
+        i = tidx[k]
+        v = G[i]
+        G[i] = tval[k]
+        tval[k] = v
+
+
+@njit(cache=True, nogil=True)
+def joint_update(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0,
+                 F, dF, FN, tol_f, zref, span, tol, stall, progress, joint, work, idx):
     """One round's bookkeeping of the fixed point (:func:`mdrflash.solver._peclet_loop`
     documents the method; this is its compiled form, shared by both schemes).
 
@@ -555,7 +661,10 @@ def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
     ``slot_of`` the inverse, -1 for entries that were 1 in every iterate so far): only the
     entries that ever differed from 1 (the contact sites, a few % of the ring, and ``u``)
     are kept, so a round costs one comparison per site beyond O(contact sites).
-    ``work`` (2 rows) and ``idx`` are scratch.
+    ``work`` (2 rows) and ``idx`` are scratch. ``Gn`` holds the images that are mixed; at the
+    ``nt`` entries ``tidx[:nt]`` (the continuum scheme's partial cells' Newton images,
+    :func:`partial_images`) the true images are ``tval[:nt]``: the residual is always that of
+    the true images, the alternation test compares the mixed ones two rounds apart.
 
     Returns ``(action, residual, count, best, since, ns)``: :data:`CONVERGED` when
     ``max |Gn - g|/max Gn <= tol`` (and, in joint rounds, the force within ``tol_f``;
@@ -588,7 +697,13 @@ def joint_update(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
                 ns += 1
     # residuals over the factors (entries outside the history have g = G = 1)
     top = -np.inf if ns - (1 if slot_of[n] >= 0 else 0) == n else 1.0
-    residual, two_back = _residuals(Gn, ga, HGc, count, sites, ns, n, top)
+    if nt > 0:
+        _swap(Gn, tidx, tval, nt)  # the true images, for the residual
+        residual = _residuals(Gn, ga, HGc, count, sites, ns, n, top)[0]
+        _swap(Gn, tidx, tval, nt)
+        two_back = _residuals(Gn, ga, HGc, count, sites, ns, n, top)[1]
+    else:
+        residual, two_back = _residuals(Gn, ga, HGc, count, sites, ns, n, top)
     if residual <= tol:
         if not joint or abs(F - FN) <= tol_f:
             return CONVERGED, residual, count, best, since, ns
@@ -726,9 +841,9 @@ def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_s
 
 
 @njit(cache=True, nogil=True)
-def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f,
-             zref, span, tol, stall, joint, work, idx, nround, z_start, th, th_save, g, K, law,
-             Kc, seen, nseen, revisit):
+def _advance(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
+             dF, FN, tol_f, zref, span, tol, stall, joint, work, idx, nround, z_start, th,
+             th_save, g, K, law, Kc, seen, nseen, revisit):
     """:func:`joint_update` (joint rounds: ``stall`` rounds without a new smallest residual;
     force-controlled ones: :data:`FORCED_STALL` at most without a residual below
     :data:`PROGRESS` times the last that made progress, and none that returns to an earlier
@@ -739,7 +854,8 @@ def _advance(ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF,
     the warm start to return to where that pass is not self-consistent. ``seen[:nseen]``
     holds ``(z0, residual)`` of the row's force-controlled rounds so far."""
     action, residual, count, best, since, ns = joint_update(
-        ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN, tol_f, zref,
+        ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN,
+        tol_f, zref,
         span, tol, stall if joint else min(stall, FORCED_STALL), 1.0 if joint else PROGRESS,
         joint, work, idx)
     if not joint:
@@ -829,6 +945,8 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     nr, n = Z.shape
     empty = np.empty(0)
     no_part = np.empty((0, 2))
+    no_idx = np.empty(0, dtype=np.int64)  # no Newton images (joint_update)
+    no_val = np.empty(0)
     Kc = np.full(n, K)
     p = np.empty(n)
     ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save, seen = _workspace(n, depth,
@@ -881,9 +999,9 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                 return r, top
             (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
              nseen) = _advance(
-                ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
-                rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
-                th_save, g, K, law, Kc, seen, nseen, revisit)
+                ga, Gn, no_idx, no_val, 0, Hc, HGc, sites, slot_of, ns, count, best, since,
+                z0, F, dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work, idx,
+                nround, z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
             if stop:
                 break
             if joint:
@@ -909,9 +1027,9 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
 @njit(cache=True, nogil=True)
 def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rtol, maxit,
                           th_min, th_max, pscale, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                          pe_max, ramp, law, tol, max_rounds, depth, stall, revisit, W, Fo, C,
-                          Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, tau0, T0, Tau, Pw,
-                          Tt, summ):
+                          pe_max, ramp, law, tol, max_rounds, depth, stall, revisit, newton, W,
+                          Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, tau0, T0,
+                          Tau, Pw, Tt, summ):
     """Péclet-aware coupled rows of the continuum scheme, in one compiled call.
 
     Per row: the isothermal state as in
@@ -924,10 +1042,17 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
     :func:`mdrflash.kernels_continuum.solve_force_thermal`). Outputs and return value as
     there; each row's :func:`mdrflash.kernels_continuum.state_summary` (``Tau``, ``Pw``,
     ``Tt``, ``summ[r]``, with its ``Inv[r]``) follows its fixed point, as in the Winkler
-    batch."""
+    batch. ``newton = (dg_rel, clip_lo, clip_hi, reuse, dmin)``: the partial cells' Newton images
+    (:func:`partial_images`) are mixed in place of theirs (``dg_rel <= 0``: the plain
+    images)."""
     nr, n = Z.shape
     s = np.empty(n)
     Kc = np.empty(n)
+    tidx = np.empty(n, dtype=np.int64)
+    tval = np.empty(n)
+    cells = np.empty(n + 1, dtype=np.int64)  # the contact cells of the state (_factors)
+    dg_rel, clip_lo, clip_hi, reuse, dmin = newton
+    cache = np.empty((3, n))
     ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save, seen = _workspace(n, depth,
                                                                            max_rounds)
     ns = 0
@@ -942,13 +1067,14 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
         th = Theta[r]
         g = G[r]
         ns = _reset(sites, slot_of, ns, ga, Kc, K)
+        cache[0, :] = np.nan
         m = ms[r]
         z0, F, _, passes0, _ = _kc.solve_force(z, slopes[r], m, t0, k, FN[r], rtol_start, maxit)
         F, dF, _, _, _ = _kc.ring_pass(z, slopes[r], z0, m, t0, k, w, f, c, L, P, Sr, paper)
         if F != FN[r]:
             z0 = _kc._next_z0_power(z0, F, dF, FN[r], -z[m], -z[m], 0.0, np.inf, np.inf, np.inf)
         top = _factors(c, P, pscale, Sr, dx, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                       pe_max, ramp, g)
+                       pe_max, ramp, g, cells)
         if top > pe_max:
             return r, top
         site_couplings(g, K, law, Kc)
@@ -980,14 +1106,19 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
                 done = True
                 break
             top = _factors(c, P, pscale, Sr, dx, dx, v0, kappa, lnpe0, dlnpe, dyn,
-                           signed_min, pe_max, ramp, Gn)
+                           signed_min, pe_max, ramp, Gn, cells)
             if top > pe_max:
                 return r, top
+            nt = 0
+            if dg_rel > 0.0:
+                nt = partial_images(Gn, g, cells, z, z0, m, t0, vl, K, law, paper, th, w, c, Sr,
+                                    ramp, dg_rel, clip_lo, clip_hi, reuse, dmin, cache, tidx,
+                                    tval)
             (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
              nseen) = _advance(
-                ga, Gn, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN[r],
-                rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround, z_start, th,
-                th_save, g, K, law, Kc, seen, nseen, revisit)
+                ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
+                dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround,
+                z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
             if stop:
                 break
             if joint:

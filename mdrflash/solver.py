@@ -51,6 +51,10 @@ PECLET_STALL = 8
 #: indentation and residual (:func:`mdrflash.kernels_peclet._returns`: the rounds cycle
 #: through contact configurations); False keeps them going until the stall rules
 PECLET_RETURNS = True
+#: the continuum scheme's compiled fixed point takes a local Newton step on its partial
+#: contact cells (:func:`mdrflash.kernels_peclet.partial_images`); False mixes the plain
+#: images there as everywhere
+PECLET_NEWTON = True
 #: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
 #: (:func:`mdrflash.kernels_peclet.peclet_rows_paper` / ``peclet_rows_continuum``); False runs
 #: the plain-Python loop :func:`_peclet_loop` (the reference the tests compare it with)
@@ -541,6 +545,16 @@ def _revisit():
     return (float(REVISIT[0]), float(REVISIT[1])) if PECLET_RETURNS else (-1.0, -1.0)
 
 
+def _newton():
+    """The partial cells' Newton step of the compiled continuum fixed point
+    ``(dg_rel, clip_lo, clip_hi, reuse, dmin)`` (:data:`mdrflash.kernels_peclet.NEWTON_DG`,
+    ``NEWTON_CLIP``, ``NEWTON_REUSE``, ``NEWTON_DMIN``; :data:`PECLET_NEWTON` False: off,
+    ``dg_rel = -1``)."""
+    from .kernels_peclet import NEWTON_CLIP, NEWTON_DG, NEWTON_DMIN, NEWTON_REUSE
+    return (float(NEWTON_DG) if PECLET_NEWTON else -1.0, float(NEWTON_CLIP[0]),
+            float(NEWTON_CLIP[1]), float(NEWTON_REUSE), float(NEWTON_DMIN))
+
+
 def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad, G, Inv):
     """Péclet-aware coupled rows of the paper scheme from their isothermal states (in ``W,
     Fo, C, out``): :func:`mdrflash.kernels_peclet.peclet_rows_paper` (fills the factors ``G``
@@ -583,8 +597,8 @@ def _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo, Po, So, The
         max(ctx.rtol, WARM_START_RTOL), ctx.rtol, MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat),
         ctx.k / ctx.dt, *_peclet_kernel_args(ctx), conduction.PARTIAL_RAMP,
         mat.conductivity_law_tuple(), PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL,
-        _revisit(), W, Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, ctx.tau0, mat.T0,
-        Tau, Pw, Tt, summ)
+        _revisit(), _newton(), W, Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv,
+        ctx.tau0, mat.T0, Tau, Pw, Tt, summ)
     if r_bad >= 0:
         conduction.check_chain_peclet(pe)
     return Pres, rounds
