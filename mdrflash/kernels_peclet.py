@@ -647,8 +647,9 @@ def _swap(G, tidx, tval, nt):
 
 
 @njit(cache=True, nogil=True)
-def joint_update(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0,
-                 F, dF, FN, tol_f, zref, span, tol, stall, progress, joint, work, idx):
+def joint_update(ga, Gn, tidx, tval, nt, cells, Hc, HGc, sites, slot_of, ns, count, best,
+                 since, z0, F, dF, FN, tol_f, zref, span, tol, stall, progress, joint, work,
+                 idx):
     """One round's bookkeeping of the fixed point (:func:`mdrflash.solver._peclet_loop`
     documents the method; this is its compiled form, shared by both schemes).
 
@@ -665,6 +666,10 @@ def joint_update(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, bes
     ``nt`` entries ``tidx[:nt]`` (the continuum scheme's partial cells' Newton images,
     :func:`partial_images`) the true images are ``tval[:nt]``: the residual is always that of
     the true images, the alternation test compares the mixed ones two rounds apart.
+    ``cells`` (continuum scheme: the state's contact cells from :func:`_factors`, their number
+    in ``cells[n]``; empty: every entry) are the entries checked for joining the history once
+    it holds any: after a row's first round every entry whose factor left 1 is in it, and
+    the images differ from 1 only at contact cells.
 
     Returns ``(action, residual, count, best, since, ns)``: :data:`CONVERGED` when
     ``max |Gn - g|/max Gn <= tol`` (and, in joint rounds, the force within ``tol_f``;
@@ -684,8 +689,12 @@ def joint_update(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, bes
     if joint and dF != np.inf:
         if dF > 0.0 and math.isfinite(dF):
             U = 1.0 + (z0 + (FN - F) / dF - zref) / span
-    # entries joining the history: some value not 1 for the first time (rows of 1 before)
-    for i in range(n + 1):
+    # entries joining the history: some value not 1 for the first time (rows of 1 before),
+    # in ascending order either way
+    scan_all = ns == 0 or cells.shape[0] == 0
+    nq = n + 1 if scan_all else cells[n] + 1
+    for q in range(nq):
+        i = q if scan_all else (cells[q] if q < nq - 1 else n)
         if slot_of[i] < 0:
             Gi = U if i == n else Gn[i]
             if Gi != 1.0 or ga[i] != 1.0:
@@ -841,9 +850,9 @@ def _next_round(action, joint, nround, count, best, since, z0, z_start, th, th_s
 
 
 @njit(cache=True, nogil=True)
-def _advance(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
-             dF, FN, tol_f, zref, span, tol, stall, joint, work, idx, nround, z_start, th,
-             th_save, g, K, law, Kc, seen, nseen, revisit):
+def _advance(ga, Gn, tidx, tval, nt, cells, Hc, HGc, sites, slot_of, ns, count, best, since,
+             z0, F, dF, FN, tol_f, zref, span, tol, stall, joint, work, idx, nround, z_start,
+             th, th_save, g, K, law, Kc, seen, nseen, revisit):
     """:func:`joint_update` (joint rounds: ``stall`` rounds without a new smallest residual;
     force-controlled ones: :data:`FORCED_STALL` at most without a residual below
     :data:`PROGRESS` times the last that made progress, and none that returns to an earlier
@@ -854,8 +863,8 @@ def _advance(ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, s
     the warm start to return to where that pass is not self-consistent. ``seen[:nseen]``
     holds ``(z0, residual)`` of the row's force-controlled rounds so far."""
     action, residual, count, best, since, ns = joint_update(
-        ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F, dF, FN,
-        tol_f, zref,
+        ga, Gn, tidx, tval, nt, cells, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
+        dF, FN, tol_f, zref,
         span, tol, stall if joint else min(stall, FORCED_STALL), 1.0 if joint else PROGRESS,
         joint, work, idx)
     if not joint:
@@ -999,9 +1008,9 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                 return r, top
             (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
              nseen) = _advance(
-                ga, Gn, no_idx, no_val, 0, Hc, HGc, sites, slot_of, ns, count, best, since,
-                z0, F, dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work, idx,
-                nround, z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
+                ga, Gn, no_idx, no_val, 0, no_idx, Hc, HGc, sites, slot_of, ns, count, best,
+                since, z0, F, dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work,
+                idx, nround, z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
             if stop:
                 break
             if joint:
@@ -1116,9 +1125,9 @@ def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rt
                                     tval)
             (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
              nseen) = _advance(
-                ga, Gn, tidx, tval, nt, Hc, HGc, sites, slot_of, ns, count, best, since, z0, F,
-                dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work, idx, nround,
-                z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
+                ga, Gn, tidx, tval, nt, cells, Hc, HGc, sites, slot_of, ns, count, best, since,
+                z0, F, dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work, idx,
+                nround, z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
             if stop:
                 break
             if joint:

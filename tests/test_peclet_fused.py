@@ -111,8 +111,8 @@ def test_compact_history_step_equals_the_numpy_formula(seed):
         G[active] = 1.2 + 0.05 * rng.standard_normal(active.size) / (k + 1)
         g = ga[:n].copy()
         action, _, count, _, _, ns = kernels_peclet.joint_update(
-            ga, G, np.empty(0, dtype=np.int64), np.empty(0), 0, Hc, HGc, sites, slot_of, ns,
-            count, np.inf, 0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0,
+            ga, G, np.empty(0, dtype=np.int64), np.empty(0), 0, np.empty(0, dtype=np.int64),
+            Hc, HGc, sites, slot_of, ns, count, np.inf, 0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0,
             1.0, 0.0, 100, 1.0, False, work, idx)
         assert action == kernels_peclet.GO_ON
         gs, Gs = (gs + [g])[-(depth + 1):], (Gs + [G])[-(depth + 1):]
