@@ -597,7 +597,7 @@ def partial_images(G, g, cells, z, z0, m, t0, vl, K, law, paper, th, w, c, S, ra
     the slope ``D_i = (g_r - 1) dw_i/dg_i`` is differenced (relative step ``dg_rel``) from one
     re-solve of the segment (:func:`_segment_part`) against its stored part; where
     ``|D_i| >= dmin``, ``D_i`` clipped to ``[clip_lo, clip_hi]``, the image becomes
-    ``g_i + (G_i - g_i)/(1 - D_i)``: the root of the cell's own equation ``G_i(g_i) = g_i`` to
+    ``g_i + (G_i - g_i)/(1 - D_i)`` (where that is positive): the root of the cell's own equation ``G_i(g_i) = g_i`` to
     first order. The fixed points are those of ``G`` (the Newton image is ``g_i`` exactly where
     ``G_i = g_i``), whatever the slopes. ``cache`` (3 rows, NaN in row 0 for none) keeps each
     cell's ``dw/dg`` with the part and factor it was differenced at; it is reused while the
@@ -630,10 +630,13 @@ def partial_images(G, g, cells, z, z0, m, t0, vl, K, law, paper, th, w, c, S, ra
         if not abs(D) >= dmin:
             continue
         D = min(max(D, clip_lo), clip_hi)
+        v = gi + (Gi - gi) / (1.0 - D)
+        if not v > 0.0:
+            continue  # a factor is positive (1 - D >= 0.5 can double a step down)
         tidx[nt] = i
         tval[nt] = Gi
         nt += 1
-        G[i] = gi + (Gi - gi) / (1.0 - D)
+        G[i] = v
     return nt
 
 
