@@ -484,8 +484,7 @@ NEWTON_DG = 1e-6
 NEWTON_CLIP = (-10.0, 0.5)
 #: a cell's slope is re-differenced once its part has moved by more than this [dx] or its
 #: factor by more than this (relative) since it last was (0.1 or 0.2: one converged row
-#: fewer and 1-1.3 % more continuum passes on the status sweep, 3 realisation sets x the 20
-#: cases of benchmarks/bench_peclet.py)
+#: fewer and 1-1.3 % more continuum passes on the status sweep, benchmarks/status_peclet.py)
 NEWTON_REUSE = 0.05
 #: slopes smaller than this in size are not used (against the plain images on the status
 #: sweep: 0, every partial cell, one converged row lost; 0.05 one lost; 0.1 one gained; 0.2
