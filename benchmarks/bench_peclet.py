@@ -100,13 +100,15 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
 
 
 def _plain_images(Z, dx, mat_p, kw):
-    """``slide`` with ``solver.PECLET_NEWTON = False`` (the partial cells' plain images)."""
+    """``slide`` with ``solver.PECLET_NEWTON = False`` (the partial cells' plain images);
+    the setting is restored after."""
     from mdrflash import solver
+    before = solver.PECLET_NEWTON
     solver.PECLET_NEWTON = False
     try:
         return slide(Z, dx, mat_p, conductance="peclet", **kw)
     finally:
-        solver.PECLET_NEWTON = True
+        solver.PECLET_NEWTON = before
 
 
 def main(argv=None):
