@@ -464,10 +464,16 @@ def _pieces(state):
         lo = (i + 1) * dx - part[:, 1]
         hi = (i + 1) * dx - part[:, 0]
         length = np.where(has, part[:, 1] - part[:, 0], 0.0)
-        q1 = p / dx
-        cont = (lo[has], hi[has], q1[has], dT[has], i[has])
-        free_heat = p * (1.0 - length / dx)
-        free = ((i + 0.5) * dx, free_heat)
+        # pointwise temperatures (docs: model/continuum-thermal): a contact part's own heat
+        # over its own length, at its Winkler temperature with its contact conductivity
+        pc = np.asarray(state.contact_heat, dtype=float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q1 = np.where(has, pc / np.where(has, length, 1.0), 0.0)
+        g = getattr(state, "peclet_factor", None)
+        lam_c = state.material.contact_conductivity(1.0 if g is None else np.asarray(g))
+        dTc = q1 / (2.0 * lam_c) if state.material.lambda_star is not None else np.zeros(n)
+        cont = (lo[has], hi[has], q1[has], np.broadcast_to(dTc, (n,))[has], i[has])
+        free = ((i + 0.5) * dx, p - pc)
     elif scheme == "paper":
         cont = ((i[contact] - 0.5) * dx, (i[contact] + 0.5) * dx, p[contact] / dx, dT[contact], i[contact])
         free = (i[~contact] * dx, p[~contact])
@@ -485,7 +491,9 @@ def chain_contacts(state) -> ContactHeat:
         One realisation's state (:func:`mdrflash.slide` or :func:`mdrflash.load_state`), or
         any object with its attributes ``dx``, ``scheme``, ``material`` (``T0``,
         ``lambda_star``), ``contact``, ``p``, ``T`` (or None) and, for ``scheme="continuum"``,
-        ``contact_part``.
+        ``contact_part``, ``contact_heat`` and ``peclet_factor`` (or None): a contact part
+        carries its own heat over its own length (pointwise temperatures), the rest of a
+        segment's heat is free.
 
     Returns
     -------
@@ -1319,7 +1327,8 @@ def check_chain_peclet(top):
                              f" got {top:.4g} (check the diffusivity and velocity)")
 
 
-def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, compiled=True):
+def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, compiled=True,
+                        ramp=None):
     """Péclet factor ``g`` of every site of a chain state (1 outside contacts).
 
     Each contact (:func:`contact_runs`) gets ``g = T̄(0)/T̄(Pe)`` of its own heat line
@@ -1349,7 +1358,12 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
     compiled : bool
         Use the compiled kernel :func:`mdrflash.kernels_peclet.site_factors` (default); False
         runs this function's NumPy form (its twin, for the tests).
+    ramp : float, optional
+        The partial cells' ramp in units of dx (default :data:`PARTIAL_RAMP`); 0: none, every
+        contact part conducts with its contact's factor (pointwise temperatures:
+        :doc:`/model/continuum-thermal`, whose ``p`` is then the contact parts' heat).
     """
+    ramp = PARTIAL_RAMP if ramp is None else float(ramp)
     n = np.asarray(p).size
     if compiled:
         from .kernels_peclet import site_factors
@@ -1360,7 +1374,7 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
                            np.empty((0, 2)) if part is None else np.ascontiguousarray(part, float),
                            float(dx), float(velocity), float(diffusivity), float(lnpe[0]),
                            float(lnpe[1] - lnpe[0]), dyn, SIGNED_HEAT_MIN, PECLET_CHAIN_MAX,
-                           PARTIAL_RAMP, g)
+                           ramp, g)
         check_chain_peclet(top)
         return g
     g = np.ones(n)
@@ -1396,7 +1410,8 @@ def site_peclet_factors(contact, p, dx, velocity, diffusivity, part=None, *, com
     else:  # a vanishing contact part takes the factor in proportion (PARTIAL_RAMP), the
         # contact's g keeps its mean that of the moving disk
         part = np.asarray(part, dtype=float)
-        w = np.minimum((part[cells, 1] - part[cells, 0]) / (PARTIAL_RAMP * dx), 1.0)
+        w = (np.minimum((part[cells, 1] - part[cells, 0]) / (ramp * dx), 1.0) if ramp > 0
+             else np.ones(cells.size))
         resp = np.where(signed[run], q1, np.abs(q1)) * d0
         for j in np.flatnonzero(ok):
             on = run == j

@@ -561,17 +561,18 @@ def _root_free(cc, x0, vl, th0):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _site_coefficients(d, u, x0, cth_k_dt, paper):
-    """Coefficients of a site's equations: free ``θ - 1 - c (1 - exp(-2 x0/φ))``, contact
-    ``θ - a - b φ(θ)`` (see the block comment above). Returns ``(c, a, b)``."""
-    cc = cth_k_dt * u * u * 0.5
-    a = 1.0 + (cth_k_dt * (d * d - u * u) * 0.5 if paper else 0.0)
-    b = cth_k_dt * (d - u) * (d - u) / x0
+def _site_coefficients(d, u, x0, Kcon, Kfree, paper):
+    """Coefficients of a site's equations: free ``θ - 1 - c (1 - exp(-2 x0/φ))`` (with the
+    free coupling: free heat meets no interface), contact ``θ - a - b φ(θ)`` (with the
+    contact coupling; see the block comment above). Returns ``(c, a, b)``."""
+    cc = Kfree * u * u * 0.5
+    a = 1.0 + (Kcon * (d * d - u * u) * 0.5 if paper else 0.0)
+    b = Kcon * (d - u) * (d - u) / x0
     return cc, a, b
 
 
 @njit(cache=True, nogil=True)
-def _site(d, u, th0, x0, e0, vl, cth_k_dt, paper):
+def _site(d, u, th0, x0, e0, vl, Kcon, Kfree, paper):
     """Self-consistent state of one site given its upstream deflection ``u``.
 
     ``e0 = exp(-x0)``. Returns ``(θ, φ(θ), contact, status, e)`` with ``e = exp(-dt/τ)`` for
@@ -581,7 +582,7 @@ def _site(d, u, th0, x0, e0, vl, cth_k_dt, paper):
     Status 3: neither branch is self-consistent; status 4: a branch has no positive root and
     the other is not self-consistent.
     """
-    cc, a, b = _site_coefficients(d, u, x0, cth_k_dt, paper)
+    cc, a, b = _site_coefficients(d, u, x0, Kcon, Kfree, paper)
     if d <= 0.0:
         th, ph, e, ok = _root_free(cc, x0, vl, th0)
         return th, ph, False, (0 if ok else ST_NO_TEMPERATURE), e
@@ -637,7 +638,7 @@ def _free_series(x0, vl):
 
 
 @njit(cache=True, nogil=True)
-def _margins(d, u, th0, x0, vl, cth_k_dt, paper):
+def _margins(d, u, th0, x0, vl, Kcon, Kfree, paper):
     """Contact margins ``min(d, d - u e)`` of a site on each branch's own temperature.
 
     The contact branch is self-consistent iff its margin is ``>= 0``, the free branch iff
@@ -646,7 +647,7 @@ def _margins(d, u, th0, x0, vl, cth_k_dt, paper):
     status changes of the upstream sites, which the window-edge search uses. NaN where a
     branch has no positive root.
     """
-    cc, a, b = _site_coefficients(d, u, x0, cth_k_dt, paper)
+    cc, a, b = _site_coefficients(d, u, x0, Kcon, Kfree, paper)
     thc, phc, okc = _root_contact(a, b, vl, th0)
     thf, phf, ef, okf = _root_free(cc, x0, vl, th0)
     mc = min(d, d - u * math.exp(-x0 / phc)) if okc else np.nan
@@ -665,7 +666,7 @@ def _contact_thermal(d, u, su, th, ph, x0, vl, cth_k_dt, paper, k, trap):
     ti = ph / x0
     fi = k * (0.5 * (d + u) * trap + (1.0 - trap) * d + ti * (d - u))
     dph = _dphi(th, ph, vl)
-    b = _site_coefficients(d, u, x0, cth_k_dt, paper)[2]
+    b = _site_coefficients(d, u, x0, cth_k_dt, cth_k_dt, paper)[2]
     da = cth_k_dt * (d - u * su) if paper else 0.0
     db = 2.0 * cth_k_dt * (d - u) * (1.0 - su) / x0
     den = 1.0 - b * dph
@@ -695,9 +696,11 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w
                  probe=-1):
     """One exact steady pass at fixed ``z0`` with every site at its own temperature.
 
-    ``cth_k_dt`` is the coupling ``k/(dt C T0)`` of a uniform site conductance ``C``; if
-    ``Kc`` is not empty, site ``i`` has ``Kc[i]`` instead (a per-site conductance, e.g. the
-    Péclet-aware one of contact sites). ``theta`` holds the warm start on entry and the self-consistent θ on exit; ``s`` gets
+    ``cth_k_dt`` is the coupling ``k/(dt C T0)`` of a uniform site conductance ``C``: that of
+    free sites always (free heat meets no interface: ``C = 2 λ_f dx``), and of contact sites
+    unless ``Kc`` is not empty: then contact site ``i`` has ``Kc[i]`` (a per-site contact
+    conductance: the Péclet-aware one, or the pair's λ* where it differs from the
+    elastomer's λ_f). ``theta`` holds the warm start on entry and the self-consistent θ on exit; ``s`` gets
     the total derivative ``dw/dz0`` (thermal feedback included). At site ``probe`` (if
     ``>= 0``) both branch margins of :func:`_margins` are evaluated as well. Returns
     ``(F, dF/dz0, Fx, n_clipped, status, bad_site, margin_contact, margin_free)``.
@@ -747,12 +750,10 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w
         di = z[i] + z0
         Ki = Kc[i] if per_site else cth_k_dt
         if i == probe:
-            mc, mf = _margins(di, wu, theta[i], x0, vl, Ki, paper)
+            mc, mf = _margins(di, wu, theta[i], x0, vl, Ki, cth_k_dt, paper)
         u2 = wu * wu
         if u2 < 1e-290:
             u2 = 0.0  # below 1e-145 m: keep u² out of subnormal (slow) arithmetic
-        if Ki != cth_k_dt:
-            u2 = np.inf  # the series below are for the uniform coupling
         if u2 <= u2_cold and di <= 0.0:
             # heating changes e by less than 1e-17: e = e0 to rounding, the chain is one
             # product as in the isothermal pass (θ still carries its O(c) rise)
@@ -771,7 +772,7 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w
                                      1.0 + u2 * (ba1 + u2 * (ba2 + u2 * ba3)), w, s, c, f,
                                      theta)
                 continue
-        th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, vl, Ki, paper)
+        th, ph, contact, st, e = _site(di, wu, theta[i], x0, e0, vl, Ki, cth_k_dt, paper)
         if st != 0 and status == 0:
             status = st
             bad = i
@@ -794,14 +795,14 @@ def thermal_pass(z, slope, z0, m, k, trap, x0, vl, cth_k_dt, Kc, paper, theta, w
         else:
             # free: θ - 1 - c (1 - e²) = 0 with c = cth k u²/(2 dt), w = e u, e = exp(-x0/φ)
             q = x0 / (ph * ph) * _dphi(th, ph, vl)  # d(x0/φ)/dθ = -q
-            cc = Ki * wu * wu * 0.5
+            cc = cth_k_dt * wu * wu * 0.5
             den = 1.0 + cc * e * e * 2.0 * q
             # den <= 0 only outside the monotone range of the site equation; the slope is a
             # Newton aid (the search is bracketed), so drop the feedback term there
-            dth = Ki * wu * su * (1.0 - e * e) / den if den > 1e-12 else 0.0
+            dth = cth_k_dt * wu * su * (1.0 - e * e) / den if den > 1e-12 else 0.0
             wu, su = _store_free(i, e * wu, e * su + wu * e * q * dth, th, w, s, c, f, theta)
     Km = Kc[m] if per_site else cth_k_dt
-    _, a, b = _site_coefficients(dm, wu, x0, Km, paper)
+    _, a, b = _site_coefficients(dm, wu, x0, Km, cth_k_dt, paper)
     th, ph, ok = _root_contact(a, b, vl, theta[m])
     if not ok and status == 0:
         status = ST_NO_TEMPERATURE

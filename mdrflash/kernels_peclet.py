@@ -269,7 +269,7 @@ def _factors(contact, p, pscale, part, pdx, dx, v0, kappa, lnpe0, dlnpe, dyn, si
             for kk in range(k0, k1 + 1):
                 q = _ring(qs + kk, m)
                 ii = cells[q]
-                w = (pdx * part[ii, 1] - pdx * part[ii, 0]) / (ramp * dx)
+                w = (pdx * part[ii, 1] - pdx * part[ii, 0]) / (ramp * dx) if ramp > 0.0 else 1.0
                 wts[q] = w if w < 1.0 else 1.0
                 q1 = pscale * p[ii] / dx
                 resp[q] = (q1 if num == t0 else abs(q1)) * d0s[q]
@@ -439,17 +439,16 @@ def anderson_push_step(Hg, HG, count, g, G, cand, out):
 
 # ---------------------------------------------------------------------------------------
 # The whole fixed point of coupled rows, compiled (:func:`peclet_rows_paper`,
-# :func:`peclet_rows_continuum`): the thermal passes, the factors of every new state, the
+# the paper scheme's): the thermal passes, the factors of every new state, the
 # residuals and the Anderson steps in one call per batch of rows, no Python per round. The
 # rounds are *joint*: one thermal pass each, the factors and the indentation updated
 # together (docs: model/heat-3d, "Cost of the fixed point"). The plain-Python loop
 # :func:`mdrflash.solver._peclet_loop` (a force-controlled re-solve every round) is the
 # reference they are tested against (tests/test_peclet_fused.py) and solves the rows at a
-# given indentation. The continuum's compiled fixed point mixes the partial cells' Newton
-# images (:func:`partial_images`) in place of theirs; the reference loop mixes the plain ones.
+# given indentation, and the continuum scheme's rows (pointwise temperatures,
+# :mod:`mdrflash.continuum_thermal`).
 
 from . import kernels as _kp  # noqa: E402  (the thermal kernels of the two schemes)
-from . import kernels_continuum as _kc  # noqa: E402
 
 #: ``action`` codes of :func:`joint_update` (SETTLED: the factors have, the force of the
 #: joint pass not yet)
@@ -477,19 +476,6 @@ RESCUE_MAX = 1e-3
 #: 6 of :data:`mdrflash.solver.PECLET_STALL`'s 8 (4 lost a row that converges in round 39;
 #: paper κ = 1e-9, (10, 5): 45 -> 40 passes a row; converged rows: :data:`PROGRESS`)
 FORCED_STALL = 6
-#: the partial cells' local Newton step (continuum scheme, :func:`partial_images`): the
-#: relative change of a cell's factor by which the slope of its image is differenced, and
-#: the interval the slope is clipped to (the step divides the plain one by ``1 - D``)
-NEWTON_DG = 1e-6
-NEWTON_CLIP = (-10.0, 0.5)
-#: a cell's slope is re-differenced once its part has moved by more than this [dx] or its
-#: factor by more than this (relative) since it last was (0.1 or 0.2: one converged row
-#: fewer and 1-1.3 % more continuum passes on the status sweep, benchmarks/status_peclet.py)
-NEWTON_REUSE = 0.05
-#: slopes smaller than this in size are not used (against the plain images on the status
-#: sweep: 0, every partial cell, one converged row lost; 0.05 one lost; 0.1 one gained; 0.2
-#: the same rows, 1 % more passes than 0.1)
-NEWTON_DMIN = 0.1
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -553,90 +539,6 @@ def _workspace(n, depth, max_rounds):
             np.empty(n + 1, dtype=np.int64), np.full(n + 1, -1, dtype=np.int64),
             np.empty((2, n + 1)), np.empty(n + 1, dtype=np.int64), np.empty(n), np.empty(n),
             np.empty((max_rounds, 2)))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _segment_part(z, z0, m, i, t0, vl, Ki, paper, th, w, c):
-    """The contact part ``s2 - s1`` [dx] of segment ``i`` re-solved at coupling ``Ki`` with
-    the inflow the last pass gave it (site ``i + 1``'s vertex, out-state and contact flag;
-    for ``i = m - 1`` the pass's start, in contact at the vertex ``m``), from the warm start
-    ``th[i]``; 0 where it is free throughout, NaN where the segment has no root."""
-    n = z.shape[0]
-    if i == m - 1:
-        da = z[m] + z0
-        wa = da
-        inc = True
-    else:
-        j = i + 1 if i + 1 < n else 0
-        da = z[j] + z0
-        wa = w[j]
-        inc = c[j]
-    di = z[i] + z0
-    out = _kc._thermal_segment(da, di, di - da, wa, 0.0, inc, t0, 1.0 / t0, vl, Ki, paper, th[i])
-    if not out[1]:
-        return np.nan
-    s1 = out[10]
-    s2 = out[11]
-    return s2 - s1 if s1 >= 0.0 and s2 > s1 else 0.0
-
-
-@njit(cache=True, nogil=True)
-def partial_images(G, g, cells, z, z0, m, t0, vl, K, law, paper, th, w, c, S, ramp, dg_rel,
-                   clip_lo, clip_hi, reuse, dmin, cache, tidx, tval):
-    """The partial cells' local Newton step of the continuum fixed point (docs: model/heat-3d,
-    "Cost of the fixed point"): replaces, in ``G`` (:func:`_factors` of the pass's state at
-    the factors ``g``; ``cells`` its list of the contact cells, their number in
-    ``cells[n]``), the images of the partial cells by their Newton images, and returns
-    their number ``nt`` with their indices and true images in ``tidx[:nt]``, ``tval[:nt]``
-    (for :func:`joint_update`'s residual).
-
-    A partial cell (contact part ``L_i < ramp dx``) has the image ``G_i = 1 + (g_r - 1) w_i``,
-    ``w_i = L_i/(ramp dx)``, and its part depends on its own factor through its coupling.
-    With the contact's factor ``g_r`` and the segment's inflow held as the pass left them,
-    the slope ``D_i = (g_r - 1) dw_i/dg_i`` is differenced (relative step ``dg_rel``) from one
-    re-solve of the segment (:func:`_segment_part`) against its stored part; where
-    ``|D_i| >= dmin``, ``D_i`` clipped to ``[clip_lo, clip_hi]``, the image becomes
-    ``g_i + (G_i - g_i)/(1 - D_i)`` (where that is positive): the root of the cell's own equation ``G_i(g_i) = g_i`` to
-    first order. The fixed points are those of ``G`` (the Newton image is ``g_i`` exactly where
-    ``G_i = g_i``), whatever the slopes. ``cache`` (3 rows, NaN in row 0 for none) keeps each
-    cell's ``dw/dg`` with the part and factor it was differenced at; it is reused while the
-    part is within ``reuse`` [dx] and the factor within ``reuse`` (relative) of those."""
-    n = G.shape[0]
-    nt = 0
-    for q in range(cells[n]):
-        i = cells[q]
-        s1 = S[i, 0]
-        s2 = S[i, 1]
-        if not (s1 == s1 and s2 > s1):
-            continue
-        part = s2 - s1
-        wt = part / ramp
-        Gi = G[i]
-        if wt >= 1.0 or Gi == 1.0:
-            continue
-        gi = g[i]
-        if abs(part - cache[0, i]) <= reuse and abs(gi - cache[1, i]) <= reuse * gi:
-            slope = cache[2, i]
-        else:
-            dg = dg_rel * gi
-            up = _segment_part(z, z0, m, i, t0, vl, _coupling(gi + dg, K, law), paper, th, w,
-                               c)
-            slope = (min(up / ramp, 1.0) - wt) / dg
-            cache[0, i] = part
-            cache[1, i] = gi
-            cache[2, i] = slope
-        D = (Gi - 1.0) / wt * slope
-        if not abs(D) >= dmin:
-            continue
-        D = min(max(D, clip_lo), clip_hi)
-        v = gi + (Gi - gi) / (1.0 - D)
-        if not v > 0.0:
-            continue  # a factor is positive (1 - D >= 0.5 can double a step down)
-        tidx[nt] = i
-        tval[nt] = Gi
-        nt += 1
-        G[i] = v
-    return nt
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -935,7 +837,7 @@ def _store(out, bad, Pres, rounds, r, z0, F, Fx, third, passes, st, done, b, res
 
 
 @njit(cache=True, nogil=True)
-def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit, tau0, dt,
+def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, Kf, paper, FN, rtol, maxit, tau0, dt,
                       dissipated, cth, th_max, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
                       pe_max, law, T0, tol, max_rounds, depth, stall, revisit, W, S, Fo, C,
                       Theta, out, bad, G, Pres, rounds, Inv):
@@ -950,9 +852,10 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
     (:func:`mdrflash.kernels.solve_force_thermal`) from the first that is not (and from the
     start where its pass is not). On exit the arrays hold the states, ``G[r]`` the factors,
     ``Pres[r]`` the residual, ``rounds[r]`` the rounds, ``Inv[r]`` the inverse site
-    conductances (:func:`site_inverse_conductances`). Returns ``(-1, 0)``, or ``(r, Pe)``
-    for the first row with a contact's Péclet number above ``pe_max`` (the rows from ``r``
-    on are then not solved)."""
+    conductances (:func:`site_inverse_conductances`). ``K`` is the contact sites' coupling at
+    the factor 1, ``Kf`` the free sites' (free heat meets no interface). Returns ``(-1, 0)``,
+    or ``(r, Pe)`` for the first row with a contact's Péclet number above ``pe_max`` (the rows
+    from ``r`` on are then not solved)."""
     nr, n = Z.shape
     empty = np.empty(0)
     no_part = np.empty((0, 2))
@@ -980,14 +883,15 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
         z0 = out[r, 0]
         z_start = z0
         th_save[:] = th
+        Kc0 = empty if Kf == K else Kc
         F, dF, Fx, ncl, st, b, _, _ = _kp.thermal_pass(z, slopes[r], z0, ms[r], k, trap, x0,
-                                                       vl, K, empty, paper, th, w, s, f, c)
+                                                       vl, Kf, Kc0, paper, th, w, s, f, c)
         passes = 1
         joint = st == 0
         if not joint:
             th[:] = th_save
             z0, F, Fx, ncl, extra, st, b = _kp.solve_force_thermal(
-                z, slopes[r], ms[r], k, trap, x0, vl, K, empty, paper, FN[r], out[r, 0], rtol,
+                z, slopes[r], ms[r], k, trap, x0, vl, Kf, Kc0, paper, FN[r], out[r, 0], rtol,
                 maxit, th, w, s, f, c, edges)
             passes += extra
             joint = st == _kp.ST_OK
@@ -1017,7 +921,7 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                 break
             if joint:
                 Fj, dFj, Fxj, nj, stj, bj, _, _ = _kp.thermal_pass(
-                    z, slopes[r], z_try, ms[r], k, trap, x0, vl, K, Kc, paper, th, w, s, f,
+                    z, slopes[r], z_try, ms[r], k, trap, x0, vl, Kf, Kc, paper, th, w, s, f,
                     c)
                 passes += 1
                 if stj == 0:
@@ -1026,129 +930,10 @@ def peclet_rows_paper(Z, slopes, ms, k, trap, x0, vl, K, paper, FN, rtol, maxit,
                 th[:] = th_save
                 joint = False  # from here the rounds are force-controlled re-solves
             z0, F, Fx, ncl, extra, st, b = _kp.solve_force_thermal(
-                z, slopes[r], ms[r], k, trap, x0, vl, K, Kc, paper, FN[r], z0, rtol, maxit,
+                z, slopes[r], ms[r], k, trap, x0, vl, Kf, Kc, paper, FN[r], z0, rtol, maxit,
                 th, w, s, f, c, edges)
             passes += extra
         _store(out, bad, Pres, rounds, r, z0, F, Fx, ncl, passes, st, done, b, residual,
                nround)
         site_inverse_conductances(g, law, dx, Inv[r])
-    return -1, 0.0
-
-
-@njit(cache=True, nogil=True)
-def peclet_rows_continuum(Z, slopes, ms, k, t0, vl, K, paper, FN, rtol_start, rtol, maxit,
-                          th_min, th_max, pscale, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                          pe_max, ramp, law, tol, max_rounds, depth, stall, revisit, newton, W,
-                          Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv, tau0, T0,
-                          Tau, Pw, Tt, summ):
-    """Péclet-aware coupled rows of the continuum scheme, in one compiled call.
-
-    Per row: the isothermal state as in
-    :func:`mdrflash.kernels_continuum.solve_force_thermal_batch` (to ``rtol_start``, then one
-    more step of that search), the factors of its contacts and heat, one thermal pass with
-    them at the new indentation from the warm start ``θ = clip(1 + K_i P, th_min, th_max)``
-    of the isothermal powers, then the fixed point as in
-    :func:`peclet_rows_paper` (heat ``pscale P``, contact parts ``S dx``, passes
-    :func:`mdrflash.kernels_continuum.thermal_pass`, re-solves
-    :func:`mdrflash.kernels_continuum.solve_force_thermal`). Outputs and return value as
-    there; each row's :func:`mdrflash.kernels_continuum.state_summary` (``Tau``, ``Pw``,
-    ``Tt``, ``summ[r]``, with its ``Inv[r]``) follows its fixed point, as in the Winkler
-    batch. ``newton = (dg_rel, clip_lo, clip_hi, reuse, dmin)``: the partial cells' Newton images
-    (:func:`partial_images`) are mixed in place of theirs (``dg_rel <= 0``: the plain
-    images)."""
-    nr, n = Z.shape
-    s = np.empty(n)
-    Kc = np.empty(n)
-    tidx = np.empty(n, dtype=np.int64)
-    tval = np.empty(n)
-    cells = np.empty(n + 1, dtype=np.int64)  # the contact cells of the state (_factors)
-    dg_rel, clip_lo, clip_hi, reuse, dmin = newton
-    cache = np.empty((3, n))
-    ga, Hc, HGc, sites, slot_of, work, idx, Gn, th_save, seen = _workspace(n, depth,
-                                                                           max_rounds)
-    ns = 0
-    for r in range(nr):
-        z = Z[r]
-        w = W[r]
-        f = Fo[r]
-        c = C[r]
-        L = Lo[r]
-        P = Po[r]
-        Sr = So[r]
-        th = Theta[r]
-        g = G[r]
-        ns = _reset(sites, slot_of, ns, ga, Kc, K)
-        cache[0, :] = np.nan
-        m = ms[r]
-        z0, F, _, passes0, _ = _kc.solve_force(z, slopes[r], m, t0, k, FN[r], rtol_start, maxit)
-        F, dF, _, _, _ = _kc.ring_pass(z, slopes[r], z0, m, t0, k, w, f, c, L, P, Sr, paper)
-        if F != FN[r]:
-            z0 = _kc._next_z0_power(z0, F, dF, FN[r], -z[m], -z[m], 0.0, np.inf, np.inf, np.inf)
-        top = _factors(c, P, pscale, Sr, dx, dx, v0, kappa, lnpe0, dlnpe, dyn, signed_min,
-                       pe_max, ramp, g, cells)
-        if top > pe_max:
-            return r, top
-        site_couplings(g, K, law, Kc)
-        for i in range(n):
-            ga[i] = g[i]
-            th[i] = min(max(1.0 + Kc[i] * P[i], th_min), th_max)
-        ga[n] = 1.0
-        z_start = z0
-        th_save[:] = th
-        F, dF, Fx, Et, st, b = _kc.thermal_pass(z, slopes[r], z0, m, k, t0, vl, K, Kc, paper,
-                                                th, w, s, f, c, L, P, Sr)
-        passes = 1
-        joint = st == 0
-        if not joint:
-            th[:] = th_save
-            z0, F, Fx, Et, extra, st, b = _kc.solve_force_thermal(
-                z, slopes[r], m, k, t0, vl, K, Kc, paper, FN[r], z_start, rtol, maxit, th, w,
-                s, f, c, L, P, Sr)
-            passes += extra
-            joint = st == _kp.ST_OK
-            dF = np.inf
-        passes += passes0
-        count, best, since, residual, nround, done = 0, np.inf, 0, np.nan, 0, False
-        nseen = 0
-        zref = z0
-        span = z[ms[r]] - np.min(z)
-        for _ in range(max_rounds):
-            if not _status_ok(st):
-                done = True
-                break
-            top = _factors(c, P, pscale, Sr, dx, dx, v0, kappa, lnpe0, dlnpe, dyn,
-                           signed_min, pe_max, ramp, Gn, cells)
-            if top > pe_max:
-                return r, top
-            nt = 0
-            if dg_rel > 0.0:
-                nt = partial_images(Gn, g, cells, z, z0, m, t0, vl, K, law, paper, th, w, c, Sr,
-                                    ramp, dg_rel, clip_lo, clip_hi, reuse, dmin, cache, tidx,
-                                    tval)
-            (stop, done, joint, count, best, since, z0, ns, residual, nround, z_try,
-             nseen) = _advance(
-                ga, Gn, tidx, tval, nt, cells, Hc, HGc, sites, slot_of, ns, count, best, since,
-                z0, F, dF, FN[r], rtol * FN[r], zref, span, tol, stall, joint, work, idx,
-                nround, z_start, th, th_save, g, K, law, Kc, seen, nseen, revisit)
-            if stop:
-                break
-            if joint:
-                Fj, dFj, Fxj, Ej, stj, bj = _kc.thermal_pass(
-                    z, slopes[r], z_try, ms[r], k, t0, vl, K, Kc, paper, th, w, s, f, c, L,
-                    P, Sr)
-                passes += 1
-                if stj == 0:
-                    z0, F, dF, Fx, Et, st, b = z_try, Fj, dFj, Fxj, Ej, 0, bj
-                    continue
-                th[:] = th_save
-                joint = False  # from here the rounds are force-controlled re-solves
-            z0, F, Fx, Et, extra, st, b = _kc.solve_force_thermal(
-                z, slopes[r], ms[r], k, t0, vl, K, Kc, paper, FN[r], z0, rtol, maxit, th, w,
-                s, f, c, L, P, Sr)
-            passes += extra
-        _store(out, bad, Pres, rounds, r, z0, F, Fx, Et, passes, st, done, b, residual,
-               nround)
-        site_inverse_conductances(g, law, dx, Inv[r])
-        _kc._summary_row(summ[r], z, dx, c, L, P, th, tau0, vl, pscale, Inv[r], T0, True,
-                         Tau[r], Pw[r], Tt[r], Sr)
     return -1, 0.0

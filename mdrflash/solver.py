@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernels, kernels_continuum
+from . import continuum_thermal, kernels, kernels_continuum
 from .errors import ConvergenceError, ParameterError, check_finite_positive
 from .material import Material
 from .status import Status
@@ -51,10 +51,6 @@ PECLET_STALL = 8
 #: indentation and residual (:func:`mdrflash.kernels_peclet._returns`: the rounds cycle
 #: through contact configurations); False keeps them going until the stall rules
 PECLET_RETURNS = True
-#: the continuum scheme's compiled fixed point takes a local Newton step on its partial
-#: contact cells (:func:`mdrflash.kernels_peclet.partial_images`); False mixes the plain
-#: images there as everywhere
-PECLET_NEWTON = True
 #: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
 #: (:func:`mdrflash.kernels_peclet.peclet_rows_paper` / ``peclet_rows_continuum``); False runs
 #: the plain-Python loop :func:`_peclet_loop` (the reference the tests compare it with)
@@ -189,6 +185,12 @@ class SlideResult:
     peclet_factor: np.ndarray | None = field(default=None, repr=False)
     peclet_residual: float = float("nan")
     peclet_rounds: int = 0
+    T_contact: np.ndarray | None = field(default=None, repr=False)
+    T_free: np.ndarray | None = field(default=None, repr=False)
+    contact_heat: np.ndarray | None = field(default=None, repr=False)
+    free_jump: np.ndarray | None = field(default=None, repr=False)
+    grazing_length: np.ndarray | None = field(default=None, repr=False)
+    free_jumps: int = 0
 
     def save(self, path):
         """Write this state to ``path`` (``.npz``): :func:`mdrflash.save_state`."""
@@ -376,7 +378,7 @@ def slide_observables(profile, dx, material, **kwargs):
     ``mu, normal_force, tangential_force, indentation, n_contact, contact_fraction,
     contact_length, contact_slope, rms_slope, Fbar, force_residual, n_clipped, converged,
     status, status_site, iterations, dT_mean, dT_flash, residual, energy_residual,
-    released_power``; each is bit for bit the attribute of ``slide``'s result, with NaN
+    released_power, free_jumps``; each is bit for bit the attribute of ``slide``'s result, with NaN
     where that is None (no λ*, no thermal solve, displacement control). ``strict`` as in
     :func:`slide`.
     """
@@ -402,6 +404,31 @@ class _Context:
     @property
     def dt(self):
         return self.dx / self.v0
+
+    @property
+    def max_passes(self):
+        return MAX_PASSES
+
+    @property
+    def free_conductivity(self):
+        """λ_f [W/(m K)] of heat released in free material: the elastomer's (λ* when only λ*
+        is given); it meets no interface (docs: model/heat-3d, "Heat partition")."""
+        mat = self.material
+        return mat.lambda_elastomer if mat.lambda_elastomer is not None else mat.lambda_star
+
+    @property
+    def free_differs(self):
+        """True where free material conducts otherwise than contacts (λ_f ≠ λ*)."""
+        lam = self.material.lambda_star
+        return lam is not None and self.free_conductivity != lam
+
+    @property
+    def free_coupling(self):
+        """``K = k/(dt C T0)`` of free sites, ``C = 2 λ_f dx`` (0 for λ_f = inf)."""
+        lam = self.free_conductivity
+        if math.isinf(lam):
+            return 0.0
+        return 1.0 / (2.0 * lam * self.dx * self.material.T0) * self.k / self.dt
 
     @property
     def peclet(self):
@@ -465,7 +492,7 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
     rounds = np.zeros(nr, dtype=np.int64)
     Theta = np.empty((nr, n if ctx.thermal else 0))
     bad = np.full(nr, -1)
-    if FN is not None and not ctx.thermal and not ctx.peclet:
+    if FN is not None and not ctx.thermal and not ctx.peclet and not ctx.free_differs:
         # the common case: solve, state and summary of every row in one compiled call
         kernels.solve_force_batch_summary(rows, slopes, ms, e, tdt, ctx.k, ctx.trap, FN,
                                           ctx.rtol, MAX_PASSES, W, Fo, C, out, ctx.dx,
@@ -511,6 +538,11 @@ def _solve_rows(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
                         np.ones(rows.shape[1]))
                     G[r] = g
                     Inv[r] = 1.0 / ctx.site_conductance(g)
+        if ctx.free_differs and temps:
+            # free sites conduct into the elastomer alone (λ_f), contact sites with λ*
+            if Inv.shape[1] == 1:
+                Inv = np.broadcast_to(Inv, (nr, n)).copy()
+            Inv[~C] = 1.0 / (2.0 * ctx.free_conductivity * ctx.dx)
         kernels.state_summary_batch(rows, ctx.dx, W, Fo, C, Theta, ctx.tau0, vl, ctx.k,
                                     ctx.dt, ctx.power == "dissipated", temps, Inv, mat.T0, Pw,
                                     Tau, Tt, summ)
@@ -545,16 +577,6 @@ def _revisit():
     return (float(REVISIT[0]), float(REVISIT[1])) if PECLET_RETURNS else (-1.0, -1.0)
 
 
-def _newton():
-    """The partial cells' Newton step of the compiled continuum fixed point
-    ``(dg_rel, clip_lo, clip_hi, reuse, dmin)`` (:data:`mdrflash.kernels_peclet.NEWTON_DG`,
-    ``NEWTON_CLIP``, ``NEWTON_REUSE``, ``NEWTON_DMIN``; :data:`PECLET_NEWTON` False: off,
-    ``dg_rel = -1``)."""
-    from .kernels_peclet import NEWTON_CLIP, NEWTON_DG, NEWTON_DMIN, NEWTON_REUSE
-    return (float(NEWTON_DG) if PECLET_NEWTON else -1.0, float(NEWTON_CLIP[0]),
-            float(NEWTON_CLIP[1]), float(NEWTON_REUSE), float(NEWTON_DMIN))
-
-
 def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad, G, Inv):
     """Péclet-aware coupled rows of the paper scheme from their isothermal states (in ``W,
     Fo, C, out``): :func:`mdrflash.kernels_peclet.peclet_rows_paper` (fills the factors ``G``
@@ -568,37 +590,11 @@ def _peclet_batch_paper(ctx, rows, slopes, ms, FN, W, S, Fo, C, Theta, out, bad,
     rounds = np.zeros(nr, dtype=np.int64)
     r_bad, pe = peclet_rows_paper(
         rows, slopes, ms, ctx.k, ctx.trap, 1.0 / ctx.vbar, mat.viscosity_law_tuple(),
-        ctx.coupling, ctx.power == "paper", FN, ctx.rtol, MAX_PASSES, ctx.tau0, ctx.dt,
+        ctx.coupling, ctx.free_coupling, ctx.power == "paper", FN, ctx.rtol, MAX_PASSES, ctx.tau0, ctx.dt,
         ctx.power == "dissipated", 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0),
         _warm_start_max(mat), *_peclet_kernel_args(ctx), mat.conductivity_law_tuple(), mat.T0,
         PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL, _revisit(), W, S, Fo, C, Theta,
         out, bad, G, Pres, rounds, Inv)
-    if r_bad >= 0:
-        conduction.check_chain_peclet(pe)
-    return Pres, rounds
-
-
-def _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo, Po, So, Theta, out, bad,
-                            G, Inv, Tau, Pw, Tt, summ):
-    """Péclet-aware coupled rows of the continuum scheme, isothermal start included (to
-    :data:`WARM_START_RTOL`, one more step of that search, as the Winkler batch), and each
-    row's summary: :func:`mdrflash.kernels_peclet.peclet_rows_continuum` (fills ``G``,
-    ``Inv``, ``Tau``, ``Pw``, ``Tt``, ``summ``). Returns the residuals and the rounds per row;
-    refuses a contact Péclet number above the table's range."""
-    from . import conduction
-    from .kernels_peclet import peclet_rows_continuum
-    mat = ctx.material
-    nr = rows.shape[0]
-    vl = mat.viscosity_law_tuple()
-    Pres = np.full(nr, np.nan)
-    rounds = np.zeros(nr, dtype=np.int64)
-    r_bad, pe = peclet_rows_continuum(
-        rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling, ctx.power == "paper", FN,
-        max(ctx.rtol, WARM_START_RTOL), ctx.rtol, MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat),
-        ctx.k / ctx.dt, *_peclet_kernel_args(ctx), conduction.PARTIAL_RAMP,
-        mat.conductivity_law_tuple(), PECLET_TOL, PECLET_MAXIT, PECLET_DEPTH, PECLET_STALL,
-        _revisit(), _newton(), W, Fo, C, Lo, Po, So, Theta, out, bad, G, Pres, rounds, Inv,
-        ctx.tau0, mat.T0, Tau, Pw, Tt, summ)
     if r_bad >= 0:
         conduction.check_chain_peclet(pe)
     return Pres, rounds
@@ -614,13 +610,13 @@ def _thermal_row(z, slope, m, out_prev, FN, ctx, w, s, f, c, theta, Kc=None, edg
     ``out_prev`` included."""
     mat = ctx.material
     cth = 1.0 / (2.0 * mat.lambda_star * ctx.dx * mat.T0)
-    cth_k_dt = ctx.coupling
+    cth_k_dt = ctx.free_coupling  # free sites; contact sites: Kc where given, else the same
     x0 = 1.0 / ctx.vbar
     paper = ctx.power == "paper"
     vl = mat.viscosity_law_tuple()
     z0_prev, passes_prev = out_prev[0], out_prev[4]
     if Kc is None:
-        Kc = np.empty(0)
+        Kc = np.full(z.shape[0], ctx.coupling) if ctx.free_differs else np.empty(0)
         # warm start: the temperatures of the isothermal state (w, f, c hold it on entry)
         kernels.warm_start(w, f, c, ctx.tau0, ctx.k, ctx.dt, ctx.power == "dissipated", cth,
                            _warm_start_max(mat), theta)
@@ -659,14 +655,14 @@ def _anderson_step(Hg, HG, cand, count, g, G):
     return out, count
 
 
-def _site_factors(ctx, contact, p, part):
+def _site_factors(ctx, contact, p, part, ramp=None):
     """Péclet factors of a state's contacts (``contact``/``part``) and site powers ``p`` [W]
     (:func:`mdrflash.conduction.site_peclet_factors` with the row's spacing, velocity and
     diffusivity): the iterates of :func:`_peclet_loop` and, for the continuum scheme, its
     start from the isothermal state."""
     from . import conduction
     return conduction.site_peclet_factors(contact, p, ctx.dx, ctx.v0, ctx.material.diffusivity,
-                                          part)
+                                          part, ramp=ramp)
 
 
 def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
@@ -709,7 +705,8 @@ def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     for _ in range(PECLET_MAXIT):
         if int(out_row[5]) not in (kernels.ST_OK, kernels.ST_JUMP, kernels.ST_THERMAL_JUMP):
             return out_row, bad, g, residual, rounds
-        g_new = _site_factors(ctx, contact, heat(g), part())
+        pt = part()
+        g_new = _site_factors(ctx, contact, heat(g), pt, ramp=None if pt is None else 0.0)
         residual, two_back = round_residuals(HG, count, g, g_new)
         if residual <= PECLET_TOL:
             return out_row, bad, g, residual, rounds
@@ -740,6 +737,8 @@ def _peclet_isothermal(ctx, Pw, C, parts, Tt, summ, Inv, cols, G):
                                            None if parts is None else parts[r])
         G[r] = g
         Inv[r] = 1.0 / ctx.site_conductance(g)
+        if ctx.free_differs:
+            Inv[r][~C[r]] = 1.0 / (2.0 * ctx.free_conductivity * ctx.dx)
         Tt[r] = mat.T0 + Pw[r] * Inv[r]
         summ[r, cols[0]] = float(np.mean(Tt[r] - mat.T0))
         summ[r, cols[1]] = float(np.max(Tt[r] - mat.T0))
@@ -840,7 +839,8 @@ def _observables(ctx, h, FN, z0, F, Fx, passes, st, bad, ptot, nc, contact_lengt
         dT_mean=np.where(failed, np.nan, dT_mean) if temps else nan,
         dT_flash=np.where(failed, np.nan, dT_flash) if temps else nan,
         residual=np.asarray(residual, dtype=float) if temps and ctx.thermal else nan,
-        energy_residual=e_res, released_power=np.asarray(released, dtype=float))
+        energy_residual=e_res, released_power=np.asarray(released, dtype=float),
+        free_jumps=np.zeros(nr, dtype=np.int64))
     return out
 
 
@@ -881,133 +881,142 @@ def _finish(ctx, rows, FN, z0, obs, table, arrays):
 # --------------------------------------------------------------------------------------
 
 def _solve_rows_continuum(rows, slopes, ms, h, FN, z0_given, ctx, table=False):
+    """The continuum scheme's rows: isothermal mechanics from
+    :mod:`mdrflash.kernels_continuum`, thermal states and every temperature pointwise
+    (:mod:`mdrflash.continuum_thermal`, docs: model/continuum-thermal)."""
     KC = kernels_continuum
+    CT = continuum_thermal
     nr, n = rows.shape
     t = ctx.vbar  # τ0/dt
     paper = ctx.power == "paper"
-    W = np.empty((nr, n))
-    Fo = np.empty((nr, n))
-    C = np.empty((nr, n), dtype=np.bool_)
-    Lo = np.empty((nr, n))
-    Po = np.empty((nr, n))
-    So = np.empty((nr, n, 2))
-    out = np.empty((nr, 6))
     mat = ctx.material
     pscale = ctx.k / ctx.dt
     temps = mat.lambda_star is not None
-    coupled_batch = ctx.thermal and FN is not None and not ctx.peclet
-    peclet_batch = ctx.thermal and FN is not None and ctx.peclet and PECLET_COMPILED
-    Inv, G = _conductance_arrays(ctx, nr, n, peclet_batch)
+    vl = mat.viscosity_law_tuple()
+    bad = np.full(nr, -1)
+    G = np.ones((nr, n)) if ctx.peclet else None
     Pres = np.full(nr, np.nan)
     rounds = np.zeros(nr, dtype=np.int64)
-    vl = mat.viscosity_law_tuple()
-    Theta = np.empty((nr, n if ctx.thermal else 0))
-    bad = np.full(nr, -1)
-    Tau = np.empty((nr, n))
-    # the compiled batches scale each row's P to its power p in place (the summary reads
-    # P[i] before it writes p[i]): one site array less to allocate
-    Pw = Po if FN is not None and (not ctx.peclet or peclet_batch) else np.empty((nr, n))
-    Tt = np.empty((nr, n if temps else 0))
-    summ = np.empty((nr, 7))
-    if FN is not None and not ctx.thermal and not ctx.peclet:
-        # the common case: solve, state and summary of every row in one compiled call
-        KC.solve_force_batch_summary(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol,
-                                     MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
-                                     vl, pscale, Inv[0], mat.T0, temps, Tau, Pw, Tt, summ)
-    else:
-        if coupled_batch:
-            # the common coupled case: isothermal start and thermal solve of every row in one
-            # compiled call (the isothermal state is only the start: WARM_START_RTOL)
-            KC.solve_force_thermal_batch(rows, slopes, ms, ctx.k, ctx.vbar, vl, ctx.coupling,
-                                         paper, FN, max(ctx.rtol, WARM_START_RTOL), ctx.rtol,
-                                         MAX_PASSES, 2.0 * vl[3], _warm_start_max(mat), Theta,
-                                         W, Fo, C, Lo, Po, So, out, bad, ctx.dx, ctx.tau0,
-                                         pscale, Inv[0], mat.T0, Tau, Pw, Tt, summ)
-        elif peclet_batch:
-            # Péclet-aware coupled rows: the same isothermal start, then the whole fixed point
-            # of the factors, in one compiled call
-            Pres[:], rounds[:] = _peclet_batch_continuum(ctx, rows, slopes, ms, FN, W, Fo, C, Lo,
-                                                         Po, So, Theta, out, bad, G, Inv, Tau,
-                                                         Pw, Tt, summ)
-        elif FN is not None:
-            # a coupled row's isothermal state is only its thermal search's start: solved to
-            # WARM_START_RTOL, the thermal search (to rtol) takes over from there
-            rt = max(ctx.rtol, WARM_START_RTOL) if ctx.thermal else ctx.rtol
-            KC.solve_force_batch(rows, slopes, ms, t, ctx.k, paper, FN, rt, MAX_PASSES,
-                                 W, Fo, C, Lo, Po, So, out)
+    njumps = np.zeros(nr, dtype=np.int64)
+    site = {}
+    if not ctx.thermal:
+        W = np.empty((nr, n))
+        Fo = np.empty((nr, n))
+        C = np.empty((nr, n), dtype=np.bool_)
+        Lo = np.empty((nr, n))
+        Po = np.empty((nr, n))
+        So = np.empty((nr, n, 2))
+        out = np.empty((nr, 6))
+        Tau = np.empty((nr, n))
+        Tt = np.empty((nr, n if temps else 0))
+        summ = np.empty((nr, 7))
+        Inv = np.zeros((nr, 1))
+        if FN is not None:
+            KC.solve_force_batch_summary(rows, slopes, ms, t, ctx.k, paper, FN, ctx.rtol,
+                                         MAX_PASSES, W, Fo, C, Lo, Po, So, out, ctx.dx, ctx.tau0,
+                                         vl, pscale, Inv[0], mat.T0, False, Tau, Po, Tt, summ)
         else:
             for r in range(nr):
                 F, _, Fx, Et, st = KC.ring_pass(rows[r], slopes[r], z0_given, ms[r], t, ctx.k,
                                                 W[r], Fo[r], C[r], Lo[r], Po[r], So[r], paper)
                 out[r] = (z0_given, F, Fx, Et, 1, st)
-        if ctx.thermal and not coupled_batch and not peclet_batch:
-            for r in range(nr):
-                fr = None if FN is None else FN[r]
-                if not ctx.peclet:
-                    out[r], bad[r] = _thermal_row_continuum(
-                        rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r], Fo[r], C[r], Lo[r],
-                        Po[r], So[r], Inv[r, :1], Theta[r])
-                else:
-                    # factors of the isothermal state's contacts and heat to start with, and
-                    # its temperatures with them as the warm start
-                    g0 = _site_factors(ctx, C[r], pscale * Po[r], So[r] * ctx.dx)
-                    K_start = ctx.site_coupling(g0)
-                    np.clip(1.0 + K_start * Po[r], 2.0 * vl[3], _warm_start_max(mat),
-                            out=Theta[r])
-                    out[r], bad[r] = _thermal_row_continuum(
-                        rows[r], slopes[r], ms[r], out[r], fr, ctx, W[r], Fo[r], C[r], Lo[r],
-                        Po[r], So[r], Inv[r, :1], Theta[r], Kc=K_start)
-
-                    def resolve(Kc, prev, r=r, fr=fr):
-                        return _thermal_row_continuum(
-                            rows[r], slopes[r], ms[r], prev, fr, ctx, W[r], Fo[r], C[r], Lo[r],
-                            Po[r], So[r], Inv[r, :1], Theta[r], Kc=Kc)
-
-                    out[r], bad[r], g, Pres[r], rounds[r] = _peclet_loop(
-                        ctx, resolve, lambda g, r=r: pscale * Po[r], C[r],
-                        lambda r=r: So[r] * ctx.dx, out[r], bad[r], g0)
-                    G[r] = g
-                    Inv[r] = 1.0 / ctx.site_conductance(g)
-        if not coupled_batch and not peclet_batch:  # (the batches made their rows' summaries)
-            KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, Theta, ctx.tau0, vl, pscale, Inv,
-                                   mat.T0, temps, Tau, Pw, Tt, summ, So)
-        if ctx.peclet and not ctx.thermal:
-            _peclet_isothermal(ctx, Pw, C, So, Tt, summ, Inv, (4, 5), G)  # So in m now
+            KC.state_summary_batch(rows, ctx.dx, C, Lo, Po, np.empty((nr, 0)), ctx.tau0, vl,
+                                   pscale, Inv, mat.T0, False, Tau, Po, Tt, summ, So)
+        Pw = Po
+        if temps:
+            # temperatures where the heat is, at the viscosity η0 (the mechanics stay the
+            # isothermal kernels'); Péclet-aware: the factors of the contacts' own heat
+            Kc_rows = None
+            z0s = out[:, 0]
+            arr, res = CT.rows_at(ctx, rows, slopes, ms, z0s, isothermal=True)
+            if ctx.peclet:
+                for r in range(nr):
+                    G[r] = _site_factors(ctx, C[r], CT.factor_heat(ctx, arr["contact_heat"][r],
+                                                                     Lo[r]), So[r], ramp=0.0)
+                Kc_rows = ctx.site_coupling(G.ravel()).reshape(G.shape)
+                arr, res = CT.rows_at(ctx, rows, slopes, ms, z0s, Kc_rows, isothermal=True)
+            Tt[:] = arr["T"]
+            ps = CT.summary(ctx, rows, arr, res[:, 5], res[:, 0], Kc_rows)
+            summ[:, 4:6] = ps[:, 4:6]
+            site = {key: arr[key] for key in CT.SITE_FIELDS}
+            njumps[:] = res[:, 9]
+    else:
+        if FN is not None:
+            arr, res = CT.coupled_rows(ctx, rows, slopes, ms, FN)
+        else:
+            arr, res = CT.rows_at(ctx, rows, slopes, ms, np.full(nr, z0_given))
+        Kc_rows = None
+        if ctx.peclet:
+            Kc_rows = _peclet_continuum(ctx, rows, slopes, ms, FN, arr, res, G, Pres, rounds)
+        W, Fo, C, Lo, So, Pw, Tt = (arr[key] for key in ("w", "f", "contact", "contact_measure",
+                                                         "contact_part", "p", "T"))
+        site = {key: arr[key] for key in CT.SITE_FIELDS}
+        summ = CT.summary(ctx, rows, arr, res[:, 5], res[:, 0], Kc_rows)
+        out = np.column_stack([res[:, 0], res[:, 1], res[:, 3], res[:, 4], res[:, 6],
+                               res[:, 7]])
+        bad[:] = res[:, 8]
+        njumps[:] = res[:, 9]
+        # relaxation time per site: at the segment's mean temperature
+        from .pointwise_law import _phi_np
+        Tau = ctx.tau0 * _phi_np(np.maximum(Tt / mat.T0, vl[3] * (1 + 1e-12)), vl)
     obs = _observables(ctx, h, FN, out[:, 0], out[:, 1], out[:, 2], out[:, 4], out[:, 5], bad,
                        Pw.sum(axis=1), summ[:, 0], summ[:, 1], summ[:, 2], summ[:, 3],
                        summ[:, 4], summ[:, 5], summ[:, 6], pscale * out[:, 3], np.zeros(nr), n)
+    obs["free_jumps"][:] = njumps
 
     def arrays(r):
+        extra = {key: v[r] for key, v in site.items()}
         return dict(w=W[r], f=Fo[r], contact=C[r], p=Pw[r], tau=Tau[r],
                     T=Tt[r] if temps else None, contact_part=So[r], contact_measure=Lo[r],
                     peclet_factor=None if G is None else G[r], peclet_residual=float(Pres[r]),
-                    peclet_rounds=int(rounds[r]))
+                    peclet_rounds=int(rounds[r]), free_jumps=int(njumps[r]), **extra)
 
     return _finish(ctx, rows, FN, out[:, 0], obs, table, arrays)
 
 
-def _thermal_row_continuum(z, slope, m, out_prev, FN, ctx, w, f, c, L, P, S, inv_C, theta,
-                           Kc=None):
-    """Thermal state of one continuum row; fills ``theta``. Without ``Kc`` from its
-    isothermal state (``P`` holds its scaled powers, the warm start), with ``Kc`` (per-site
-    couplings) from the previous thermal state. Returns ``((z0, F, Fx, E_free, passes,
-    status), bad_site)``, the passes of ``out_prev`` included."""
-    KC = kernels_continuum
-    mat = ctx.material
-    n = z.shape[0]
-    K0 = ctx.coupling  # K = k/(dt C T0)
-    vl = mat.viscosity_law_tuple()
-    paper = ctx.power == "paper"
-    z0_prev, passes_prev = out_prev[0], out_prev[4]
-    if Kc is None:
-        np.clip(1.0 + K0 * P, 2.0 * vl[3], _warm_start_max(mat), out=theta)
-        Kc = np.empty(0)
-    s = np.empty(n)
-    if FN is None:
-        F, _, Fx, Et, st, bad = KC.thermal_pass(z, slope, z0_prev, m, ctx.k, ctx.vbar, vl, K0,
-                                                Kc, paper, theta, w, s, f, c, L, P, S)
-        return (z0_prev, F, Fx, Et, passes_prev + 1, st), bad
-    z0, F, Fx, Et, passes, st, bad = KC.solve_force_thermal(
-        z, slope, m, ctx.k, ctx.vbar, vl, K0, Kc, paper, FN, z0_prev, ctx.rtol, MAX_PASSES,
-        theta, w, s, f, c, L, P, S)
-    return (z0, F, Fx, Et, passes_prev + passes, st), bad
+def _peclet_continuum(ctx, rows, slopes, ms, FN, arr, res, G, Pres, rounds):
+    """Péclet-aware coupled continuum rows (pointwise temperatures): per row the fixed point
+    of the contact factors (:func:`_peclet_loop`) from the Winkler state in ``arr``/``res``,
+    each round a force-controlled re-solve with the contact couplings ``K λ*/λ_eff(g)``;
+    ``arr``, ``res``, ``G``, ``Pres``, ``rounds`` are updated in place. Returns the rows'
+    contact couplings. Rows at a given indentation (``FN`` None) are re-solved there."""
+    CT = continuum_thermal
+    nr, n = rows.shape
+    Kc_rows = np.empty((nr, n))
+    for r in range(nr):
+        def store(OUT, rr, r=r):
+            one = CT._unpack(ctx, OUT[None])
+            for key, v in one.items():
+                arr[key][r] = v[0]
+            res[r] = rr
+
+        def resolve(Kc, prev, r=r):
+            if FN is None:
+                a1, r1 = CT.rows_at(ctx, rows[r:r + 1], slopes[r:r + 1], ms[r:r + 1],
+                                    res[r:r + 1, 0], Kc[None])
+                for key, v in a1.items():
+                    arr[key][r] = v[0]
+                res[r] = r1[0]
+            else:
+                OUT, rr = CT.solve_row(ctx, rows[r], slopes[r], ms[r], FN[r], res[r, 0], Kc)
+                store(OUT, rr)
+            Kc_rows[r] = Kc
+            return _pointwise_row(res[r]), int(res[r, 8])
+
+        out_row, bad_r, g, Pres[r], rounds[r] = _peclet_loop(
+            ctx, resolve, lambda g, r=r: CT.factor_heat(ctx, arr["contact_heat"][r],
+                                                        arr["contact_measure"][r]),
+            arr["contact"][r],
+            lambda r=r: arr["contact_part"][r], _pointwise_row(res[r]), int(res[r, 8]),
+            np.ones(n))
+        G[r] = g
+        Kc_rows[r] = ctx.site_coupling(g)
+        res[r, 7] = out_row[5]
+    return Kc_rows
+
+
+def _pointwise_row(rr):
+    """``(z0, F, Fx, E_free, passes, status)`` of a pointwise result row."""
+    return np.array([rr[0], rr[1], rr[3], rr[4], rr[6], rr[7]])
+
+

@@ -7,7 +7,9 @@ the contact parts), the material, the inputs that re-create the solve with
 It is what ``mdrflash slide --save`` writes and what ``fem-reference state`` reads.
 
 Layout: one ``numpy.savez`` archive with the arrays ``profile, w, f, contact, p, tau``
-(``T``, ``contact_part``, ``contact_measure`` when present) and ``meta``, a JSON text
+(``T``, ``contact_part``, ``contact_measure``, ``peclet_factor`` and, for continuum states,
+the per-segment ``T_contact``, ``T_free``, ``contact_heat``, ``free_jump``,
+``grazing_length`` when present) and ``meta``, a JSON text
 (``format = "mdrflash-state"``, ``format_version``, ``mdrflash_version``, ``dx``,
 ``material``, ``inputs``, ``scalars``, ``provenance``). A file of another format version or
 written by another mdrflash version is refused (its numbers may differ).
@@ -22,9 +24,9 @@ import numpy as np
 from .errors import ParameterError
 
 FORMAT = "mdrflash-state"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 _ARRAYS = ("profile", "w", "f", "contact", "p", "tau", "T", "contact_part", "contact_measure",
-           "peclet_factor")
+           "peclet_factor", "T_contact", "T_free", "contact_heat", "free_jump", "grazing_length")
 _SKIP = set(_ARRAYS) | {"material", "inputs", "provenance"}
 
 

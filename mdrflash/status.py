@@ -38,6 +38,10 @@ class Status(enum.IntEnum):
     #: the target lies inside a thermal force jump; the nearest self-consistent state is
     #: returned
     THERMAL_FORCE_JUMP = 5
+    #: the state meets the target force on a branch where the force falls with the
+    #: indentation (``dF_N/dz0 < 0``): the unstable middle branch of a fold under force
+    #: control; returned, flagged, not counted as converged
+    UNSTABLE_BRANCH = 6
 
     @property
     def label(self):
@@ -75,6 +79,10 @@ _MESSAGES = {
                                "equation at strong heating that the fold search could not "
                                "follow to the target); the nearest self-consistent state is "
                                "returned with its residual",
+    Status.UNSTABLE_BRANCH: "the state meets the target force where the normal force falls "
+                            "with the indentation (dF_N/dz0 < 0): the unstable middle branch of "
+                            "a fold under force control; it is not a state a force-controlled "
+                            "contact would stay in",
 }
 _WITH_SITE = (Status.INCONSISTENT_CONTACT, Status.NO_TEMPERATURE, Status.THERMAL_FORCE_JUMP)
 

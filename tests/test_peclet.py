@@ -55,17 +55,32 @@ def test_peclet_state_is_consistent_with_its_own_contacts(scheme, isothermal):
     # (v̄ = 1: the paper scheme has no thermal force jump here; at v̄ = 3 it has, and its
     # jump states move with the conductance: see the test below)
     kw = dict(vbar=1.0, Fbar=5.0, scheme=scheme, isothermal=isothermal)
+    if scheme == "continuum":
+        kw["power"] = "dissipated"  # (its contact parts are isothermal: checked below)
     r = m.slide(z, DX, mt, conductance="peclet", **kw)
     w = m.slide(z, DX, mt, **kw)
     assert r.converged
-    g = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, mt.diffusivity,
-                                       r.contact_part)
+    if scheme == "paper":
+        g = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, mt.diffusivity)
+    else:
+        # pointwise temperatures: a contact part's own heat over its own length, every
+        # contact part at its contact's factor (no partial ramp)
+        g = conduction.site_peclet_factors(r.contact, m.continuum_thermal.factor_heat(
+            r, r.contact_heat, r.contact_measure), DX, r.velocity, mt.diffusivity,
+            r.contact_part, ramp=0.0)
     assert np.max(np.abs(g - r.peclet_factor)) <= 1e-8 * np.max(g)
     if not isothermal:
         assert r.peclet_residual <= 1e-9
     assert np.all(r.peclet_factor >= 1.0) and np.max(r.peclet_factor) > 1.05
     C = 2 * DX * mt.contact_conductivity(r.peclet_factor)
-    assert np.max(np.abs(r.T - mt.T0 - r.p / C)) <= 1e-12 * mt.T0
+    if scheme == "paper":
+        assert np.max(np.abs(r.T - mt.T0 - r.p / C)) <= 1e-12 * mt.T0
+    else:
+        # each contact part at the Winkler temperature of its own heat density, with its
+        # contact's conductivity
+        has = r.contact_measure > 0
+        q1 = r.contact_heat[has] / r.contact_measure[has]
+        assert np.max(np.abs(r.T_contact[has] - mt.T0 - q1 * DX / C[has])) <= 1e-12 * mt.T0
     assert r.dT_flash < w.dT_flash
 
 
@@ -91,20 +106,24 @@ def test_a_fixed_point_that_does_not_settle_is_flagged():
 def test_compiled_factors_equal_the_numpy_twin(scheme, hurst, power):
     z = profile(2048, hurst)
     r = m.slide(z, DX, mat(), vbar=3.0, Fbar=5.0, scheme=scheme, power=power, isothermal=False)
+    heat = r.p
+    if scheme == "continuum":  # the contact parts' own heat, as the solver reads it
+        heat = m.continuum_thermal.factor_heat(r, r.contact_heat, r.contact_measure)
     for kappa in (1e-7, 1e-9):
-        a = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, kappa, r.contact_part)
-        b = conduction.site_peclet_factors(r.contact, r.p, DX, r.velocity, kappa, r.contact_part,
-                                           compiled=False)
-        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(a)
+        for ramp in ((0.0,) if scheme == "continuum" else (None,)):
+            a = conduction.site_peclet_factors(r.contact, heat, DX, r.velocity, kappa,
+                                               r.contact_part, ramp=ramp)
+            b = conduction.site_peclet_factors(r.contact, heat, DX, r.velocity, kappa,
+                                               r.contact_part, compiled=False, ramp=ramp)
+            assert np.max(np.abs(a - b)) <= 1e-12 * np.max(a)
 
 
 @pytest.mark.parametrize("scheme", ["paper", "continuum"])
 def test_factor_gives_each_contact_the_moving_disk_mean(scheme):
     """The Péclet-aware chain's disk mean of every contact (T̄3 of its own temperatures) is the
     exact moving-disk mean of its own heat (Fourier form) to the table's interpolation error
-    (1e-3): paper scheme with one shape-aware factor per contact; continuum scheme with its
-    partly touching segments weighted (docs/model/heat-3d.md), the contact's factor solved so
-    that the mean is kept."""
+    (1e-3), with one shape-aware factor per contact (continuum: every contact part at its
+    contact's factor, partly touching segments included; pointwise temperatures)."""
     z = profile(2048, 0.7)
     kappa = 1e-9  # Pe ~ 0.1-3 (v̄ = 1: the paper scheme's factors settle here)
     r = m.slide(z, DX, mat(diffusivity=kappa), vbar=1.0, Fbar=5.0, scheme=scheme, power="dissipated",
@@ -122,13 +141,12 @@ def test_factor_gives_each_contact_the_moving_disk_mean(scheme):
             part = r.contact_part[ct.sites]
             length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
             partial += int(np.any(length < 0.999 * DX))
-        else:
-            assert np.ptp(r.peclet_factor[ct.sites]) == 0.0  # one factor per contact
-            assert r.peclet_factor[ct.sites[0]] == pytest.approx(
-                float(conduction.peclet_conductance_factor(pe, profile=ct.heat)), rel=1e-3)
+        assert np.ptp(r.peclet_factor[ct.sites]) == 0.0  # one factor per contact
+        assert r.peclet_factor[ct.sites[0]] == pytest.approx(
+            float(conduction.peclet_conductance_factor(pe, profile=ct.heat)), rel=1e-3)
     assert checked >= 3
     if scheme == "continuum":
-        assert partial >= 2  # the weighted segments are exercised
+        assert partial >= 2  # contacts with partly touching segments are exercised
 
 
 def test_a_grazing_segment_has_a_continuous_factor():
@@ -158,12 +176,10 @@ def test_a_grazing_segment_has_a_continuous_factor():
 @pytest.mark.parametrize("row, kappa, vbar, Fbar", [(3, 1e-7, 10.0, 50.0), (15, 1e-7, 10.0, 50.0),
                                                     (5, 1e-9, 10.0, 5.0), (6, 1e-9, 10.0, 5.0)])
 def test_peclet_fixed_point_settles_where_it_used_to_cycle(row, kappa, vbar, Fbar):
-    """Regression (bench_peclet's realisations, n = 5000, H = 0.7, continuum): a grazing
-    segment flipped between touching with its contact's factor and not touching with g = 1
-    (rows 3, 15: residual 0.16, 0.32 after 20 rounds), or, with the continuous factor, the
-    plain iteration alternated and contracted by ~0.56 per round (rows 5, 6 at κ = 1e-9:
-    residual ~3e-5 after 20 rounds). With the continuous factor and the Anderson step the
-    state is consistent with its own contacts."""
+    """Regression (bench_peclet's realisations, n = 5000, H = 0.7, continuum), rows where
+    the per-segment rule's fixed point cycled or crawled (a grazing segment flipping with its
+    contact's factor): with pointwise temperatures and the Anderson step the state is
+    consistent with its own contacts."""
     from mdrflash import paper
     from mdrflash.surface import self_affine_profiles
     z = self_affine_profiles(5000, paper.DX, paper.RMS_HEIGHT, 0.7, row + 1, seed=1)[row]
@@ -172,10 +188,10 @@ def test_peclet_fixed_point_settles_where_it_used_to_cycle(row, kappa, vbar, Fba
     r = m.slide(z, paper.DX, mt, vbar=vbar, Fbar=Fbar, isothermal=False, scheme="continuum",
                 conductance="peclet")
     assert r.converged and r.peclet_residual <= 1e-9
-    g = conduction.site_peclet_factors(r.contact, r.p, paper.DX, r.velocity, kappa, r.contact_part)
+    g = conduction.site_peclet_factors(r.contact, m.continuum_thermal.factor_heat(
+        r, r.contact_heat, r.contact_measure), paper.DX, r.velocity, kappa, r.contact_part,
+        ramp=0.0)
     assert np.max(np.abs(g - r.peclet_factor)) <= 1e-8 * np.max(g)
-    C = 2 * paper.DX * mt.contact_conductivity(r.peclet_factor)
-    assert np.max(np.abs(r.T - mt.T0 - r.p / C)) <= 1e-12 * mt.T0
 
 
 @pytest.mark.parametrize("pe", [0.004, 0.05, 0.7, 6.0, 55.0, 700.0])

@@ -1,4 +1,6 @@
-"""The compiled fixed point of the Péclet-aware coupled solve (``kernels_peclet.peclet_rows_*``):
+"""The compiled fixed point of the Péclet-aware coupled solve of the paper scheme
+(``kernels_peclet.peclet_rows_paper``; the continuum scheme's rows take the reference loop,
+``tests/test_peclet.py``):
 against the plain-Python reference loop (``solver._peclet_loop``, a force-controlled re-solve
 every round), the fixed point of its own factors, its pass count, its compact Anderson
 history against the NumPy formula, and the walk of the factor kernel over ring
@@ -19,7 +21,7 @@ def _solve(z, compiled, monkeypatch, **kw):
                    isothermal=False, strict=False, **kw)
 
 
-@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+@pytest.mark.parametrize("scheme", ["paper"])
 @pytest.mark.parametrize("kappa, vbar, Fbar", [(1e-8, 1.0, 5.0), (1e-9, 3.0, 5.0)])
 def test_fused_fixed_point_agrees_with_the_python_reference(scheme, kappa, vbar, Fbar,
                                                             monkeypatch):
@@ -43,7 +45,7 @@ def test_fused_fixed_point_agrees_with_the_python_reference(scheme, kappa, vbar,
     assert sum(a.iterations for a, _ in both) < sum(b.iterations for _, b in both)
 
 
-@pytest.mark.parametrize("scheme", ["paper", "continuum"])
+@pytest.mark.parametrize("scheme", ["paper"])
 def test_fused_state_is_the_fixed_point_of_its_own_factors(scheme):
     """A converged row meets the force target, its factors are those of its own contacts
     and heat (NumPy twin of the factor kernel), and its temperatures are its heat through
@@ -270,180 +272,24 @@ def test_return_to_an_earlier_round_is_recognised():
     assert not kernels_peclet._returns(seen, 3, -1.7e-6, 0.8, span, (-1.0, -1.0))
 
 
-def test_rows_that_cycle_end_at_their_first_return(monkeypatch):
-    """Paper scheme, κ = 1e-9, (v̄, F̄) = (3, 5): rows whose force-controlled rounds go round
-    a cycle of thermal-jump windows (realisations 10, 27, 38 of 40 at n = 2048, found by
-    comparing the two settings) end when a round returns to an earlier one, with fewer
-    passes than under the stall rules alone and the same status (iteration_limit, residual
-    above RESCUE_MAX); every other row is the same state, bit for bit."""
-    seeds = (0, 1, 2, 3, 4, 5, 10, 27, 38)
+def test_the_return_rule_leaves_rows_that_do_not_cycle_unchanged(monkeypatch):
+    """Paper scheme, κ = 1e-9, (v̄, F̄) = (3, 5), the realisations whose force-controlled
+    rounds once went round a cycle of thermal-jump windows (10, 27, 38 of 40 at n = 2048)
+    and others. Since free sites conduct with the elastomer's coupling at every site (free
+    heat meets no interface), none of these rows returns to an earlier round (measured on
+    all 40: the rule changes no row), so the rule must leave every row the same state, bit
+    for bit, with the same statuses; the rule itself: the test above."""
+    seeds = (0, 1, 2, 10, 11, 27, 38)
     Z = np.stack([profile(2048, 0.7, seed=s) for s in seeds])
     kw = dict(vbar=3.0, Fbar=5.0, isothermal=False, strict=False, conductance="peclet")
     runs = {}
     for on in (True, False):
         monkeypatch.setattr(solver, "PECLET_RETURNS", on)
         runs[on] = m.slide(Z, DX, mat(diffusivity=1e-9), **kw)
-    ended = 0
     for a, b in zip(runs[True], runs[False]):
-        if a.iterations != b.iterations:
-            ended += 1
-            assert a.iterations < b.iterations and a.peclet_rounds < b.peclet_rounds
-            assert a.status.label == b.status.label == "iteration_limit"
-            assert a.peclet_residual > kernels_peclet.RESCUE_MAX
-        else:
-            assert a.status.label == b.status.label and a.peclet_rounds == b.peclet_rounds
-            np.testing.assert_array_equal(a.indentation, b.indentation)  # NaN where failed
-            np.testing.assert_array_equal(a.T, b.T)
-            np.testing.assert_array_equal(a.peclet_factor, b.peclet_factor)
-    assert ended >= 2
-    assert sum(r.status.label != "iteration_limit" for r in runs[True]) >= 3
-
-
-# --- the continuum scheme's partial cells' Newton step (kernels_peclet.partial_images) ---
-
-_NEWTON_CASE = dict(vbar=10.0, Fbar=50.0, isothermal=False, strict=False, conductance="peclet",
-                    scheme="continuum")
-
-
-def test_partial_cell_newton_step_keeps_the_fixed_point_and_saves_passes(monkeypatch):
-    """κ = 1e-8, (v̄, F̄) = (10, 50), 8 realisations: with the Newton images mixed on the
-    partial cells the rows reach the same fixed point as with the plain images (and as the
-    plain-Python reference loop, which has no such step), as many rows converge, and those
-    that converge both ways take fewer ring passes in all (measured: 125 -> 112)."""
-    Z = np.stack([profile(2048, 0.7, seed=s) for s in range(8)])
-    runs = {}
-    for on in (True, False):
-        monkeypatch.setattr(solver, "PECLET_NEWTON", on)
-        runs[on] = m.slide(Z, DX, mat(diffusivity=1e-8), **_NEWTON_CASE)
-    both = [(a, b) for a, b in zip(runs[True], runs[False]) if a.converged and b.converged]
-    assert len(both) >= 6
-    assert sum(a.converged for a in runs[True]) >= sum(b.converged for b in runs[False])
-    for a, b in both:
-        assert a.dT_flash == pytest.approx(b.dT_flash, rel=1e-7)
-        assert a.mu == pytest.approx(b.mu, rel=1e-7)
-        assert np.max(np.abs(a.peclet_factor - b.peclet_factor)) <= 1e-7 * np.max(b.peclet_factor)
-    assert sum(a.iterations for a, _ in both) < sum(b.iterations for _, b in both)
-    monkeypatch.setattr(solver, "PECLET_COMPILED", False)  # the reference loop, 3 rows
-    checked = 0
-    for a, b in zip(runs[True][:3], m.slide(Z[:3], DX, mat(diffusivity=1e-8), **_NEWTON_CASE)):
-        if a.converged and b.converged:
-            assert np.max(np.abs(a.T - b.T)) <= 1e-7 * np.max(b.T - b.material.T0)
-            checked += 1
-    assert checked >= 2
-
-
-def _captured_row(monkeypatch, z, kappa):
-    """Solve one continuum row with the compiled fixed point, keeping the kernel's arguments
-    (its inputs and the converged state it wrote); returns them as a dict and the result."""
-    cap = {}
-    real = kernels_peclet.peclet_rows_continuum
-
-    def spy(*args):
-        cap["args"] = args
-        return real(*args)
-
-    monkeypatch.setattr(kernels_peclet, "peclet_rows_continuum", spy)
-    r = m.slide(z, DX, mat(diffusivity=kappa), **_NEWTON_CASE)
-    monkeypatch.setattr(kernels_peclet, "peclet_rows_continuum", real)
-    names = ("Z slopes ms k t0 vl K paper FN rtol_start rtol maxit th_min th_max pscale dx v0 "
-             "kappa lnpe0 dlnpe dyn signed_min pe_max ramp law tol max_rounds depth stall "
-             "revisit newton W Fo C Lo Po So Theta out bad G").split()
-    return dict(zip(names, cap["args"])), r
-
-
-def _forced_image(a, g):
-    """The force-controlled image of the factors ``g`` (the state solved for the row's force
-    with them, from the converged state's indentation and temperatures) and its Newton images:
-    ``(G, Gm)``."""
-    from mdrflash import kernels_continuum as kc
-    z = a["Z"][0]
-    n = z.size
-    Kc = kernels_peclet.site_couplings(g, a["K"], a["law"], np.empty(n))
-    th = a["Theta"][0].copy()
-    w, s, f, L, P = (np.empty(n) for _ in range(5))
-    c = np.zeros(n, dtype=a["C"].dtype)
-    S = np.empty((n, 2))
-    z0, _, _, _, _, st, _ = kc.solve_force_thermal(
-        z, a["slopes"][0], a["ms"][0], a["k"], a["t0"], a["vl"], a["K"], Kc, a["paper"],
-        a["FN"][0], a["out"][0, 0], 1e-13, a["maxit"], th, w, s, f, c, L, P, S)
-    assert st == 0
-    G = np.empty(n)
-    cells = np.empty(n + 1, dtype=np.int64)
-    kernels_peclet._factors(c, P, a["pscale"], S, a["dx"], a["dx"], a["v0"], a["kappa"],
-                            a["lnpe0"], a["dlnpe"], a["dyn"], a["signed_min"], a["pe_max"],
-                            a["ramp"], G, cells)
-    dg_rel, lo, hi, _, dmin = a["newton"]
-    Gm = G.copy()
-    cache = np.full((3, n), np.nan)
-    nt = kernels_peclet.partial_images(Gm, g, cells, z, z0, a["ms"][0], a["t0"], a["vl"],
-                                       a["K"], a["law"], a["paper"], th, w, c, S, a["ramp"],
-                                       dg_rel, lo, hi, 0.0, dmin, cache,
-                                       np.empty(n, dtype=np.int64), np.empty(n))
-    assert np.count_nonzero(Gm != G) <= nt
-    return G, Gm, S, cache, cells
-
-
-def test_partial_cell_newton_images_solve_the_cells_own_equations(monkeypatch):
-    """At a converged row (κ = 1e-8, (10, 50)): the slope a partial cell's Newton image uses
-    (its own factor's effect on its own image, with the contact's factor and its inflow
-    held) is the diagonal entry of the Jacobian of the force-controlled image (central
-    differences of whole force-controlled solves, which also move the contact's factor and
-    the indentation) to 0.03 + 5 %, for every partial cell whose entry is at least 0.1 in
-    size (measured: seven cells, six within 4 %, one at -0.098 against -0.120, the rest of
-    it its contact's factor); where the image equals the factors, so does the Newton image,
-    exactly."""
-    a, r = _captured_row(monkeypatch, profile(2048, 0.7, seed=0), 1e-8)
-    assert r.converged
-    g0 = a["G"][0].copy()
-    G, Gm, S, cache, cells = _forced_image(a, g0)
-    part = S[:, 1] - S[:, 0]
-    partial = np.flatnonzero((part > 0) & (part < a["ramp"]) & (G != 1.0))
-    checked = 0
-    for i in partial:
-        h = 1e-6 * g0[i]
-        gp, gm = g0.copy(), g0.copy()
-        gp[i] += h
-        gm[i] -= h
-        jii = (_forced_image(a, gp)[0][i] - _forced_image(a, gm)[0][i]) / (2 * h)
-        if abs(jii) < 0.1:
-            continue
-        D = (G[i] - 1.0) / (part[i] / a["ramp"]) * cache[2, i]
-        assert abs(D - jii) <= 0.03 + 0.05 * abs(jii), (i, D, jii)
-        checked += 1
-    assert checked >= 2
-    # a fixed point of the images is one of the Newton images; the true ones are returned
-    Gm2 = G.copy()
-    z = a["Z"][0]
-    n = z.size
-    tidx, tval = np.empty(n, dtype=np.int64), np.empty(n)
-    nt = kernels_peclet.partial_images(Gm2, G.copy(), cells, z, a["out"][0, 0], a["ms"][0],
-                                       a["t0"], a["vl"], a["K"], a["law"], a["paper"],
-                                       a["Theta"][0], a["W"][0], a["C"][0], S, a["ramp"], 1e-6,
-                                       -10.0, 0.5, 0.0, 0.0, np.full((3, n), np.nan), tidx,
-                                       tval)
-    assert nt >= checked
-    np.testing.assert_array_equal(Gm2, G)
-    np.testing.assert_array_equal(tval[:nt], G[tidx[:nt]])
-
-
-def test_partial_cell_newton_step_contracts_the_slow_modes(monkeypatch):
-    """The rate the Newton images buy (the convergence rate of the plain fixed-point map
-    ``g -> G(g)`` with force-controlled states, against ``g -> Gm(g)``): from the converged
-    factors perturbed by 1e-4 (relative, random), three steps reduce the error by less than
-    a fifth as much with the plain images as with the Newton ones (measured at these three
-    realisations: 26, 18 and 70 times less)."""
-    rng = np.random.default_rng(0)
-    for seed in (0, 3, 5):
-        a, r = _captured_row(monkeypatch, profile(2048, 0.7, seed=seed), 1e-8)
-        assert r.converged
-        g0 = a["G"][0].copy()
-        idx = np.flatnonzero(g0 != 1.0)
-        start = g0.copy()
-        start[idx] *= 1 + 1e-4 * rng.standard_normal(idx.size)
-        shrink = {}
-        for mode in (0, 1):
-            g = start.copy()
-            for _ in range(3):
-                g = _forced_image(a, g)[mode].copy()
-            shrink[mode] = np.max(np.abs(g - g0)) / np.max(np.abs(start - g0))
-        assert shrink[1] <= 0.2 * shrink[0], (seed, shrink)
+        assert a.status.label == b.status.label and a.peclet_rounds == b.peclet_rounds
+        assert a.iterations == b.iterations
+        np.testing.assert_array_equal(a.indentation, b.indentation)  # NaN where failed
+        np.testing.assert_array_equal(a.T, b.T)
+        np.testing.assert_array_equal(a.peclet_factor, b.peclet_factor)
+    assert sum(r.status.label == "thermal_force_jump" for r in runs[True]) >= 3

@@ -30,8 +30,10 @@ VARIABLES = {
     "contact_fraction": ("f8", "1", "relative number of contacts N_c/N (Eq. 22)"),
     "contact_slope": ("f8", "1", "RMS slope over contact sites (Eq. 23)"),
     "indentation": ("f8", "m", "rigid shift z0 of the profile (Eq. 19)"),
-    "dT_mean": ("f8", "K", "mean temperature shift mean_i(T_i - T0)"),
-    "dT_flash": ("f8", "K", "flash temperature shift max_i(T_i - T0)"),
+    "dT_mean": ("f8", "K", "mean temperature shift (1/L) integral (T - T0) ds (paper scheme: "
+                           "mean_i(T_i - T0))"),
+    "dT_flash": ("f8", "K", "flash temperature shift max (T - T0) (continuum: pointwise; paper "
+                            "scheme: max_i(T_i - T0))"),
     "iterations": ("i4", "1", "exact ring passes used by the solve"),
     "converged": ("?", "1", "every tolerance met (False: see status; observables may be NaN)"),
     "status": ("i1", "1", "solver status code (see flag_values, flag_meanings)"),
@@ -40,10 +42,14 @@ VARIABLES = {
     "tangential_force": ("f8", "N", "tangential force F_x (Eq. 20)"),
     "force_residual": ("f8", "1", "(sum_i f_i - F_N)/F_N"),
     "energy_residual": ("f8", "1", "(F_x v0 - sum_i p_i)/(F_x v0) for the power model"),
-    "residual": ("f8", "1", "thermal self-consistency max_i |T_i - T0 - p_i/(2 lambda* dx)|/T0"),
+    "residual": ("f8", "1", "thermal self-consistency: paper scheme max_i |T_i - T0 - p_i/C_i|/T0; "
+                            "continuum, dissipated power: the contact parts' temperature "
+                            "equations, max |theta_c - 1 - K_c Delta^2 t0 phi(theta_c)|"),
     "rms_slope": ("f8", "1", "discrete RMS slope of the profile"),
     "contact_length": ("f8", "m", "measure of the contact set (paper scheme: N_c dx)"),
     "released_power": ("f8", "W", "elastic power released at free parts (E_free)"),
+    "free_jumps": ("i4", "1", "free parts that start on the lower root from a contact at the "
+                              "middle root of the free equation (continuum thermal states)"),
 }
 #: value of a solve that raised (and of entries not computed yet), per dtype
 FILL = {"f8": np.nan, "i4": -1, "i1": -1, "?": False}
