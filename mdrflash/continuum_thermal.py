@@ -159,8 +159,9 @@ def summary(ctx, rows, arrays, theta_max, z0, Kc_rows=None):
 
 
 def factor_heat(ctx, contact_heat, contact_measure):
-    """The contact parts' heat as the Péclet factors read it (:func:`mdrflash.conduction.
-    site_peclet_factors` spreads a site's ``p`` over ``dx``): ``p_c dx/L``, i.e. the part's
-    own line density ``p_c/L`` on its part (0 where a segment has none)."""
+    """The contact parts' heat as the Péclet factors read it: ``p_c dx/L``, the part's own
+    line density ``p_c/L`` on its part (0 where a segment has none), since
+    :func:`mdrflash.conduction.site_peclet_factors` spreads a site's ``p`` over ``dx``.
+    ``ctx`` is anything with the spacing ``dx`` [m] (a solve's context or its result)."""
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(contact_measure > 0, contact_heat * ctx.dx / contact_measure, 0.0)

@@ -288,8 +288,12 @@ def _gap_minimum(i, Dl, t0, Kf, law, cheb, seg):
         return seg[i, C_TS], seg[i, C_WS], seg[i, C_PS], int(seg[i, C_BS])
     th, ph, ok = _root_contact(1.0, Kf * Dl * Dl * t0, law, 1.0)
     if not ok:
-        th = law[4]
-        ph = _phi(th, law)
+        # no θ* below θ_hi: free material is never hotter than it, the gap only rises
+        seg[i, C_TS] = np.inf
+        seg[i, C_WS] = 0.0
+        seg[i, C_PS] = -np.inf
+        seg[i, C_BS] = -1.0
+        return np.inf, 0.0, -np.inf, -1
     d = th - 1.0
     ws = -Dl * t0 * ph
     br = branch_of(d, law)
@@ -529,9 +533,10 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
                     else:
                         dn, brn, jmp = start_root(u, th_side - 1.0, law)
                         if not (dn == dn):
-                            if Dl >= 0.0:
-                                return 0.0, 0.0, 0.0, 0.0, np.nan, ST_NO_TEMPERATURE, i, 0, 0
-                            dn = np.inf  # no free temperature below θ_hi: it cannot leave
+                            # free material there would be hotter than θ_hi (a runaway of the
+                            # free heat: possible with the paper power or a free conductance
+                            # below the contact's)
+                            return 0.0, 0.0, 0.0, 0.0, np.nan, ST_NO_TEMPERATURE, i, 0, 0
                     if jmp:
                         jump = True
                         njump += 1
@@ -751,9 +756,11 @@ def solve_force_pointwise(z, slope, m, k, t0, Kc, Kf, paper, law, cheb, seg, FN,
     ``Σ f(z0)`` and its exact slope come from :func:`pointwise_pass`; the step is the
     continuum scheme's local power law (:func:`mdrflash.kernels_continuum._next_z0_power`),
     safeguarded by the bracket. A pass with a contact on a runaway segment bounds the search
-    from above. Where the bracket closes to rounding without meeting the force (a jump of
-    ``Σ f``) the nearer side is returned with ``ST_THERMAL_JUMP``; a state with
-    ``dF/dz0 < 0`` is returned with ``ST_UNSTABLE``. A final storing pass fills ``out``.
+    from above; where the bracket closes on such a bound the target has no state
+    (``ST_NO_TEMPERATURE``, the runaway segment in ``bad``). Where it closes to rounding
+    between two states without meeting the force (a jump of ``Σ f``) the nearer side is
+    returned with ``ST_THERMAL_JUMP``; a state with ``dF/dz0 < 0`` is returned with
+    ``ST_UNSTABLE``. A final storing pass fills ``out``.
     Returns ``(z0, F, dF, Fx, E_free, θ_max, passes, status, bad, n_jumps, n_grazes)``.
     """
     lo = -z[m]
@@ -794,8 +801,9 @@ def solve_force_pointwise(z, slope, m, k, t0, Kc, Kf, paper, law, cheb, seg, FN,
             Fhi = np.inf
         if hi < np.inf and hi - lo <= 4.0 * EPS * max(abs(lo), abs(hi)):
             if Fhi == np.inf:
+                # beyond lo no state exists (a runaway): the target force has none
                 z0 = lo
-                status = ST_THERMAL_JUMP if lo > zc else ST_NO_TEMPERATURE
+                status = ST_NO_TEMPERATURE
             else:
                 z0 = lo if FN - Flo < Fhi - FN else hi
                 status = ST_THERMAL_JUMP

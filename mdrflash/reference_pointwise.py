@@ -37,7 +37,7 @@ Pointwise Winkler law ``T - T0 = p/(2 λ)`` with ``p`` the power per unit length
   length, like free material; no force, no contact length.
 
 Which state the material takes where it is on the profile (``w = d``)
---------------------------------------------------------------------
+---------------------------------------------------------------------
 At a point with ``w = d`` (entering a segment in contact or grazing, at a touchdown, or at a
 separation) the rule of the model page, in this order:
 

@@ -34,9 +34,6 @@ POWER_MODELS = ("paper", "dissipated")
 ELASTIC_TERMS = ("trapezoid", "paper")
 SCHEMES = ("paper", "continuum")
 CONDUCTANCES = ("winkler", "peclet")
-#: force tolerance of the isothermal start of a coupled continuum row (docs: model/continuum,
-#: "Thermal states")
-WARM_START_RTOL = 1e-3
 #: fixed point of the Péclet-aware conductance: iterations and the change of the site
 #: factors g (relative to their largest) below which the state is consistent with them
 PECLET_MAXIT = 40

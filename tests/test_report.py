@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import validation
+import mdrflash as m
 from mdrflash import analytic, paper
 from mdrflash.cli import main
 from validation import _common as C
@@ -179,7 +180,8 @@ def test_headline_numbers_recomputed_from_data(report_dir, checks):
 def test_continuum_numbers_recomputed_from_data(report_dir, checks):
     """The continuum section's verdicts from the raw sweeps and data files: the energy
     identity of every state of the map (paper power: residual + E_free/(F_x v0) = 0), zero
-    excluded solves on the map and cuts, the refinement invariance and the coupling study's
+    excluded solves on the map and cuts (thermal runaways, which have no state, apart), the
+    refinement invariance and the coupling study's
     largest β_T."""
     import xarray as xr
 
@@ -190,7 +192,9 @@ def test_continuum_numbers_recomputed_from_data(report_dir, checks):
     worst = 0.0
     for name in ("map_continuum", "vbar_cut_continuum", "Fbar_cut_continuum"):
         ds = open_results(d / "sweeps" / f"{name}.nc")
-        assert int(C.failed(ds).sum()) == 0
+        # every solve has its state, or none exists (a thermal runaway: no_temperature)
+        runaway = ds["status"] == int(m.Status.NO_TEMPERATURE)
+        assert int((C.failed(ds) & ~runaway).sum()) == 0
         work = ds["tangential_force"] * ds["vbar"] * paper.DX / tau0
         ident = abs(ds["energy_residual"] + ds["released_power"] / work)
         kappa = abs(ds["indentation"]) / (ds["vbar"] * paper.DX * ds["rms_slope"])

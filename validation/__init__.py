@@ -62,4 +62,5 @@ SCRIPTS = (
     "check_continuum",
     "check_fem_winkler",
     "check_fem_state",
+    "check_subsurface_heat",
 )

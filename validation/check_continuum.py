@@ -15,7 +15,11 @@
    cuts of Figs. 4-8 (λ* = 1e-6 W/(m K)), and on the power-model and friction-point sweeps of
    the same coupling, every continuum thermal solve converged (zero excluded solves at every
    point), meets its force to the solver tolerance and every site equation to 1e-12
-   (``residual = max_i |T_i − T0 − p_i/(2 λ* dx)|/T0``).
+   (``residual``: the contact parts' temperature equations with pointwise temperatures,
+   docs: model/continuum-thermal). A solve whose state does not exist (thermal runaway: a
+   contact part's or, with the paper power, free material's temperature has no root below
+   the admissible cap; status ``no_temperature``, its segment named) is counted apart, as
+   a finding with its reproducer.
 3. **Beyond the claim** (stated, not judged): Fig. 5's sweeps (λ* = 1e-4 W/(m K), v̄ up to
    1000, ΔT/T0 up to ~100) and the coupling study's strong couplings. Their failures are
    counted with a reproducer of the first one.
@@ -102,6 +106,7 @@ def _survey(cfgs, workdir, workers):
     """Per sweep: counts, energy identity, self-consistency; and the worst solves."""
     rows, worst = [], {"energy": (-1.0, None, None), "raw": (-1.0, None, None)}
     tot = {"solves": 0, "states": 0, "excluded": 0, "thermal": 0, "converged_thermal": 0,
+           "runaway": 0, "first_runaway": None,
            "energy_raw_max": 0.0, "energy_norm_max": 0.0, "energy_raw_kappa_le1": 0.0,
            "n_raw_above": 0, "kappa_min_above": np.inf, "residual_max": 0.0, "force_max": 0.0, "first_failure": None,
            "points_with_excluded": 0, "points": 0}
@@ -117,9 +122,17 @@ def _survey(cfgs, workdir, workers):
             worst["energy"] = (e_norm, cfg, _first(norm.where(state) == e_norm, ds))
         if e_raw > worst["raw"][0]:
             worst["raw"] = (e_raw, cfg, _first(ident.where(state) == e_raw, ds))
-        failed = C.failed(ds)
-        n_fail = int(failed.sum())
         thermal = bool(cfg.thermal and not cfg.isothermal)
+        # a thermal runaway (no state below the admissible cap: no_temperature, the segment
+        # named) is the model's answer that the state does not exist, not a solver failure
+        runaway = (ds["status"] == int(Status.NO_TEMPERATURE)) if thermal else \
+            (ds["status"] != ds["status"])
+        n_run = int(runaway.sum())
+        tot["runaway"] += n_run
+        if n_run and tot["first_runaway"] is None:
+            tot["first_runaway"] = (cfg, _first(runaway, ds), "no_temperature")
+        failed = C.failed(ds) & ~runaway
+        n_fail = int(failed.sum())
         res_max = float(ds["residual"].where(ds["converged"]).max()) if thermal else np.nan
         frc = float(abs(ds["force_residual"]).where(ds["converged"]).max())
         codes = {Status(int(s)).label: int((ds["status"] == s).sum())
@@ -131,7 +144,7 @@ def _survey(cfgs, workdir, workers):
         tot["states"] += int(state.sum())
         tot["excluded"] += n_fail
         if thermal:
-            tot["thermal"] += int(ds["status"].size)
+            tot["thermal"] += int(ds["status"].size) - n_run
             tot["converged_thermal"] += int(ds["converged"].sum())
             tot["residual_max"] = max(tot["residual_max"], res_max)
         tot["force_max"] = max(tot["force_max"], frc)
@@ -211,25 +224,35 @@ def run(quick=False, *, workdir=None, workers=None):
     # ---- self-consistency on the claim's sweeps
     checks.append(C.check(
         "no_excluded_solve", "[continuum] excluded solves on the maps, cuts, power-model and "
-        "friction-point sweeps (λ* = 1e-6 W/(m K))", tc["excluded"], 0.0, tc["excluded"] == 0,
-        criterion="count == tol",
+        "friction-point sweeps (λ* = 1e-6 W/(m K)), thermal runaways apart", tc["excluded"],
+        0.0, tc["excluded"] == 0, criterion="count == tol",
         detail=f"{tc['solves']} solves at {tc['points']} points; points with an excluded solve: "
-               f"{tc['points_with_excluded']}"
+               f"{tc['points_with_excluded']}; thermal runaways (no state below the admissible "
+               f"temperature cap, the segment named: a finding below): {tc['runaway']}"
                + (f"; first: {tc['first_failure'][2]} at {_fmt_point(tc['first_failure'][1])} of "
                   f"{tc['first_failure'][0].name}: {reproducer(*tc['first_failure'][:2])}"
                   if tc["first_failure"] else ""),
         digits=3, headline=True, source="sweeps/{map,vbar_cut,Fbar_cut,...}_continuum.nc: status"))
     checks.append(C.check(
-        "every_thermal_solve_converged", "[continuum] thermal solves converged (fraction), same "
-        "sweeps", tc["converged_thermal"] / max(tc["thermal"], 1), 1.0,
+        "every_thermal_solve_converged", "[continuum] thermal solves converged (fraction) where "
+        "a state exists, same sweeps", tc["converged_thermal"] / max(tc["thermal"], 1), 1.0,
         tc["converged_thermal"] == tc["thermal"], criterion="fraction == tol",
         detail=f"{tc['converged_thermal']} of {tc['thermal']} (status converged: force to the "
-               "solver tolerance, every site equation solved)", digits=4))
+               "solver tolerance, every contact part's temperature equation solved); "
+               f"{tc['runaway']} further solves have no state (thermal runaway)", digits=4))
+    fr = tc["first_runaway"]
+    findings.append(C.finding(
+        "claim_runaways", "[continuum] thermal solves without a state (runaway: a contact part or "
+        "free material hotter than the admissible cap), maps, cuts, power-model and "
+        "friction-point sweeps", tc["runaway"], digits=3,
+        detail=(f"first: at {_fmt_point(fr[1])} of {fr[0].name}: {reproducer(*fr[:2])}"
+                if fr else "none")))
     checks.append(C.check(
         "site_equations", "[continuum] thermal self-consistency residual of every converged "
         "thermal solve, same sweeps", tc["residual_max"], RESIDUAL_TOL,
         tc["residual_max"] <= RESIDUAL_TOL, criterion="max residual <= tol",
-        detail="max_i |T_i − T0 − p_i/(2 λ* dx)|/T0", digits=3,
+        detail="dissipated power max |θc − 1 − K_c Δ² t0 φ(θc)| over the contact parts; paper "
+               "power the same equation at each part's hottest end", digits=3,
         source="sweeps/*_continuum.nc: residual"))
     checks.append(C.check(
         "force_met", "[continuum] |Σf − F_N|/F_N of every converged solve, same sweeps",
