@@ -32,7 +32,7 @@ from numba import njit
 from .kernels import ST_MAXIT, ST_NO_TEMPERATURE, ST_OK, ST_THERMAL_JUMP, TINY, _dphi, _phi, _root_contact
 from .kernels_continuum import _next_z0_power, _touchdown, solve_force
 from .pointwise_law import (LW_DF1, LW_DF2, LW_DL2, LW_DSER, LW_FOLDS, LW_HY, LW_NP, LW_PSI_F2,
-                            LW_PSI_L2, LW_UF1, LW_UF2, LW_YLO, LW_Z1)
+                            LW_PSI_L2, LW_THTOP, LW_UF1, LW_UF2, LW_YLO, LW_Z1)
 from .status import Status
 
 EPS = 2.220446049250313e-16
@@ -241,9 +241,10 @@ def clock_root(P, d0, br, law, cheb):
 
 @njit(cache=True, nogil=True)
 def _phi_inverse(v, law):
-    """θ with ``φ(θ) = v`` (φ decreasing on the admissible range), bracketed Newton."""
+    """θ with ``φ(θ) = v`` on the range where φ falls with θ (up to ``law[LW_THTOP]``),
+    bracketed Newton."""
     lo = law[3]
-    hi = law[4]
+    hi = law[LW_THTOP]
     th = 1.0
     for _ in range(ROOT_MAXIT):
         ph = _phi(th, law)
@@ -533,22 +534,31 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
                     else:
                         dn, brn, jmp = start_root(u, th_side - 1.0, law)
                         if not (dn == dn):
-                            # free material there would be hotter than θ_hi (a runaway of the
-                            # free heat: possible with the paper power or a free conductance
-                            # below the contact's)
-                            return 0.0, 0.0, 0.0, 0.0, np.nan, ST_NO_TEMPERATURE, i, 0, 0
+                            # free material here would be hotter than θ_hi: it cannot leave
+                            # the profile (with the paper power or a free conductance below
+                            # the contact's); it grazes
+                            dn = np.inf
                     if jmp:
                         jump = True
                         njump += 1
                     graze = False
                     if Dl < 0.0 and wsep > 0.0:
                         ths, ws_, Ps_, bs_ = _gap_minimum(i, Dl, t0, Kf, law, cheb, seg)
-                        graze = 1.0 + dn > ths * (1.0 + 1e-12) and wsep > ws_ * (1.0 + 1e-12)
+                        graze = dn == np.inf or (1.0 + dn > ths * (1.0 + 1e-12)
+                                                 and wsep > ws_ * (1.0 + 1e-12))
                     if graze:
                         # ride the profile at zero force down to w* (or the segment's end),
-                        # where free material at the temperature of the grazing is admissible
+                        # where free material at the temperature of the grazing is admissible;
+                        # where the grazing would need φ(θ) = w/(|Δ| t0) below the smallest
+                        # φ on the falling range first (θ* beyond it) the state does not exist
+                        w_hi = -Dl * t0 * _phi(law[LW_THTOP], law)
                         wend = ws_
+                        beyond = wend < w_hi
+                        if beyond:
+                            wend = w_hi
                         se = sig + (wsep - wend) / (-Dl)
+                        if beyond and se < 1.0:
+                            return 0.0, 0.0, 0.0, 0.0, np.nan, ST_NO_TEMPERATURE, i, 0, 0
                         to_end = se >= 1.0
                         if to_end:
                             se = 1.0

@@ -35,7 +35,8 @@ LW_DL2 = 23     # the lower root at u = u(F2): where a free part drops from the 
 LW_PSI_F2 = 24  # Ψ(δ_F2)
 LW_PSI_L2 = 25  # Ψ(δ_L2)
 LW_DSER = 26    # δ_s
-LW_SIZE = 27
+LW_THTOP = 27   # the top of the range where φ falls with θ (θ_hi, or where d ln φ/dθ = 0)
+LW_SIZE = 28
 
 #: nodes per Chebyshev panel, and the tail (its last three coefficients, relative to the
 #: panel's largest) below which a panel width is accepted: the rounding floor of the
@@ -119,6 +120,28 @@ def folds(vl):
     return out[0], out[1]
 
 
+def falling_top(vl):
+    """The top of the admissible range on which φ falls with θ: the root of
+    ``d ln φ/dθ = α/θ - p1 (1 + p2)/(θ + p2)² = 0`` above 1 (activation law: θ = Ũ, where τ
+    starts to rise again), or ``θ_hi`` where there is none below it."""
+    th_hi = vl[4]
+    th = np.linspace(1.0, th_hi, 100001)
+    g = _dlnphi(th, vl)
+    idx = np.flatnonzero(g[1:] >= 0.0)
+    if idx.size == 0:
+        return float(th_hi)
+    a, b = th[idx[0]], th[idx[0] + 1]
+    for _ in range(200):
+        c = 0.5 * (a + b)
+        if c <= a or c >= b:
+            break
+        if _dlnphi(c, vl) < 0.0:
+            a = c
+        else:
+            b = c
+    return float(0.5 * (a + b))
+
+
 def _gl(n):
     x, w = np.polynomial.legendre.leggauss(n)
     return x, w
@@ -189,6 +212,7 @@ def _law_arrays(vl):
     law[LW_NP] = panels
     law[LW_Z1:LW_Z1 + 5] = zs[:5]
     law[LW_DSER] = d_s
+    law[LW_THTOP] = falling_top(vl)
     fd = folds(vl)
     if fd is not None:
         d1, d2 = fd

@@ -247,6 +247,12 @@ class _Continuum:
             self.contact_part[i] = (sa, sb)
         self.contact = np.zeros(n, bool)
         self.p = np.asarray(p, float)
+        # pointwise temperatures: each contact part carries the share of its segment's heat
+        # it covers (a uniform heat density over the segment)
+        length = np.where(np.isfinite(self.contact_part[:, 0]),
+                          self.contact_part[:, 1] - self.contact_part[:, 0], 0.0)
+        self.contact_heat = self.p * length / DX
+        self.peclet_factor = None
         self.T = T0 + self.p / (2 * MAT.lambda_star * DX)
 
 
@@ -260,7 +266,7 @@ def test_continuum_contact_intervals_merge_across_segments_and_the_ring_end():
     assert len(heat.contacts) == 2
     a = next(c for c in heat.contacts if abs(c.half_width - 0.75 * DX) < 1e-12 * DX)
     assert a.start == pytest.approx(2 * DX) and a.stop == pytest.approx(3.5 * DX)
-    assert a.heat_flow == pytest.approx(p[2] + 0.5 * p[3], rel=1e-12)  # q1 = p_i/dx on the contact part
+    assert a.heat_flow == pytest.approx(p[2] + 0.5 * p[3], rel=1e-12)  # its contact parts' heat
     b = next(c for c in heat.contacts if c is not a)
     assert b.half_width == pytest.approx(0.625 * DX, rel=1e-12)
     assert b.heat_flow == pytest.approx(p[9] + 0.25 * p[0], rel=1e-12)

@@ -372,7 +372,7 @@ def test_per_segment_contact_conductivity():
 # --------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("vbar,lam_c,lam_f,power,depth", [
-    (1.0, 1e-6, 1e-6, "paper", 0.8e-6), (3.0, 3e-7, 3e-7, "paper", 1.2e-6),
+    (1.0, 1e-6, 1e-6, "paper", 0.8e-6), (3.0, 6e-7, 6e-7, "paper", 1.2e-6),
     (1.0, 3e-6, 1e-6, "dissipated", 0.8e-6)])
 def test_grazing_at_interior_separations(vbar, lam_c, lam_f, power, depth):
     z = profile(48, seed=5)
