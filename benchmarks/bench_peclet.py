@@ -13,7 +13,9 @@ did not converge, the rounds of the Péclet fixed point per coupled row (mean/ma
 ``SlideResult.peclet_rounds``: one thermal pass each while they are joint, a force-controlled
 re-solve after), the ring passes per round beyond the Winkler solve's and the ratio of the
 passes of the rows that converged with both conductances (the cost without the rows that
-end at the iteration limit or in a thermal force jump). Target: Péclet/Winkler <= 2 for every coupled case. ``--isothermal`` adds
+end at the iteration limit or in a thermal force jump). Target: Péclet/Winkler at most about
+3.5 for every coupled case (issue 26 retired the earlier 2; the continuum scheme's rows take
+the plain fixed point over its pointwise force solves, a compiled solve per round). ``--isothermal`` adds
 the fixed-viscosity solves (informative: the Winkler ones take the one-call batch path).
 
 Timings move by about ±25 % with the machine's load; the ratios are measured inside one run.
@@ -32,7 +34,7 @@ from mdrflash.surface import self_affine_profiles
 
 from _timing import best_pair
 
-TARGET_RATIO = 2.0
+TARGET_RATIO = 3.5
 #: diffusivities [m²/s]: rubber-like (Pe ~ v̄/100 on these contacts) and one for which Pe ~ v̄
 KAPPAS = (1e-7, 1e-9)
 CASES = [(0.1, 0.5), (1.0, 5.0), (3.0, 5.0), (10.0, 5.0), (10.0, 50.0)]
@@ -68,15 +70,6 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
                                            lambda kw=kw, mp=mat_p: slide(Z, dx, mp, conductance="peclet", **kw),
                                            repeat)
                 plain = {}
-                if scheme == "continuum" and not iso:
-                    # the same solve with the plain images on the partial cells (no Newton
-                    # step), timed alternately with the default one
-                    tn, _, tq, rq = best_pair(
-                        lambda kw=kw, mp=mat_p: slide(Z, dx, mp, conductance="peclet", **kw),
-                        lambda kw=kw, mp=mat_p: _plain_images(Z, dx, mp, kw), repeat)
-                    plain = dict(plain_images_ms=tq / len(Z) * 1e3, newton_gain=tq / tn,
-                                 iterations_plain_images=float(np.mean([r.iterations for r in rq])),
-                                 not_converged_plain_images=int(sum(not r.converged for r in rq)))
                 rounds = fixed_point_rounds(rp)
                 extra = float(np.mean([p.iterations - w.iterations for p, w in zip(rp, rw)]))
                 both = [(p, w) for p, w in zip(rp, rw) if p.converged and w.converged]
@@ -97,18 +90,6 @@ def cost_ratios(Z, dx, mat, kappas, repeat, cases, schemes, coupled_options):
                     factor_max=float(np.max([np.max(r.peclet_factor) for r in rp if r.peclet_factor is not None])),
                     flash_ratio=_median_flash_ratio(rp, rw), **plain))
     return rows
-
-
-def _plain_images(Z, dx, mat_p, kw):
-    """``slide`` with ``solver.PECLET_NEWTON = False`` (the partial cells' plain images);
-    the setting is restored after."""
-    from mdrflash import solver
-    before = solver.PECLET_NEWTON
-    solver.PECLET_NEWTON = False
-    try:
-        return slide(Z, dx, mat_p, conductance="peclet", **kw)
-    finally:
-        solver.PECLET_NEWTON = before
 
 
 def main(argv=None):
@@ -141,13 +122,6 @@ def main(argv=None):
             f"{r['not_converged_winkler']:>5d}/{r['not_converged_peclet']:<5d}  {r['factor_max']:6.2f} "
             f"{r['flash_ratio']:9.3f} {r['rounds_mean']:5.1f}/{r['rounds_max']:<4d} {r['passes_per_round']:10.2f} "
             f"{r['passes_ratio_converged']:15.2f}")
-    say("continuum, the partial cells' Newton step (kernels_peclet.partial_images) against the plain images, "
-        "timed alternately: time plain/Newton, passes Newton/plain, not converged Newton/plain")
-    for r in ratios:
-        if "newton_gain" in r:
-            say(f"  {r['kappa']:6.0e} vbar={r['vbar']:g} Fbar={r['Fbar']:g}: {r['newton_gain']:5.2f}  "
-                f"{r['iterations_peclet']:5.1f}/{r['iterations_plain_images']:<5.1f} "
-                f"{r['not_converged_peclet']}/{r['not_converged_plain_images']}")
     for r in ratios:
         if r["not_converged_peclet"]:
             say(f"  kappa={r['kappa']:g} {r['scheme']} vbar={r['vbar']:g} Fbar={r['Fbar']:g}: Péclet statuses "

@@ -70,9 +70,19 @@ ROOT_MAXIT = 100
 def zeta(d, law, cheb):
     """``ζ(ln δ)`` of the free clock (series below ``δ_s``, Chebyshev panels above)."""
     if d < law[LW_DSER]:
-        return 1.0 + d * (law[LW_Z1] + d * (law[LW_Z1 + 1] + d * (
-            law[LW_Z1 + 2] + d * (law[LW_Z1 + 3] + d * law[LW_Z1 + 4]))))
-    y = math.log(d)
+        return _zeta_series(d, law)
+    return _zeta_table(math.log(d), law, cheb)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _zeta_series(d, law):
+    return 1.0 + d * (law[LW_Z1] + d * (law[LW_Z1 + 1] + d * (
+        law[LW_Z1 + 2] + d * (law[LW_Z1 + 3] + d * law[LW_Z1 + 4]))))
+
+
+@njit(cache=True, nogil=True)
+def _zeta_table(y, law, cheb):
+    """ζ at ``y = ln δ >= ln δ_s`` from the Chebyshev panels (Clenshaw)."""
     hy = law[LW_HY]
     j = int((y - law[LW_YLO]) / hy)
     npan = int(law[LW_NP])
@@ -212,18 +222,28 @@ def start_root(u, d_side, law):
 
 
 @njit(cache=True, nogil=True)
-def clock_root(P, d0, br, law, cheb):
-    """``δ`` with ``Ψ(δ) = P`` on branch ``br``, below ``d0`` (the part's present δ): Newton's
-    method in ``ln δ`` (``dΨ/d ln δ = u'(δ)`` > 0 on a stable branch), bracketed."""
+def clock_root(P, d0, P0, br, law, cheb):
+    """``δ`` with ``Ψ(δ) = P`` on branch ``br``, below ``d0`` (the part's present δ, whose
+    clock is ``P0``): Newton's method in ``ln δ`` (``dΨ/d ln δ = u'(δ)`` > 0 on a stable
+    branch), bracketed. Below ``δ_s`` (the series of ζ, weak heating: most free flight) the
+    fixed point ``δ = exp(P - ζ(δ))`` instead, which contracts by ``|dζ/d ln δ| < 2e-3``."""
+    if d0 < law[LW_DSER]:
+        d = d0 * math.exp(P - P0)
+        for _ in range(8):
+            nxt = math.exp(P - _zeta_series(d, law))
+            if abs(nxt - d) <= 4.0 * EPS * nxt:
+                return nxt
+            d = nxt
+        return d
     lo, _ = _branch_range(br, law)
     ylo = math.log(lo) if lo > 0.0 else -745.0
     yhi = math.log(d0)
-    y = yhi - (psi(d0, law, cheb) - P)  # exact where ζ is constant (weak heating)
+    y = yhi - (P0 - P)  # exact where ζ is constant (weak heating)
     if not (y > ylo and y < yhi):
         y = 0.5 * (ylo + yhi)
     for _ in range(ROOT_MAXIT):
         d = math.exp(y)
-        g = y + zeta(d, law, cheb) - P
+        g = y + (_zeta_table(y, law, cheb) if d >= law[LW_DSER] else _zeta_series(d, law)) - P
         if g < 0.0:
             ylo = y
         else:
@@ -447,6 +467,49 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
         for i in range(i0, i1, -1):
             di = z[i] + z0
             Dl = di - da
+            if mode == FREE and cold:
+                # the common case: weakly heated free flight over a whole segment that the
+                # profile stays below (no touchdown: it lies under the free curve's lowest
+                # point); the relaxation is exponential to rounding
+                wb = wa * e0
+                if (di < wb and da < wb) or (di <= 0.0 and da <= 0.0):
+                    if wa < TINY:
+                        wa = 0.0
+                        wb = 0.0
+                    ef = 0.5 * (wa * wa - wb * wb)
+                    Etot += ef
+                    if store:
+                        out[i, O_W] = wb
+                        out[i, O_PF] = ef
+                        out[i, O_I] = Kf * ef
+                        out[i, O_TF] = 1.0 + dfree
+                    thmax = max(thmax, 1.0 + dfree)
+                    wa = wb
+                    dfree = dfree * e0 * e0
+                    da = di
+                    continue
+            elif mode == FREE and br == LOWER:
+                # heated free flight over a whole segment below which the profile stays: the
+                # clock advanced by 2/t0
+                Pb = Pfree - 2.0 * x0
+                db = clock_root(Pb, dfree, Pfree, LOWER, law, cheb)
+                wb = math.sqrt(db * _phi(1.0 + db, law) / beta)
+                if (di < wb and da < wb) or (di <= 0.0 and da <= 0.0):
+                    ef = 0.5 * (wa * wa - wb * wb)
+                    Etot += ef
+                    if store:
+                        out[i, O_W] = wb
+                        out[i, O_PF] = ef
+                        out[i, O_I] = Kf * ef
+                        out[i, O_TF] = 1.0 + dfree
+                    thmax = max(thmax, 1.0 + dfree)
+                    wa = wb
+                    Pfree = Pb
+                    dfree = db
+                    if db < d_cold:
+                        cold = True
+                    da = di
+                    continue
             fk = 0.0
             dfk = 0.0
             Lc = 0.0
@@ -615,7 +678,7 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
                         Pb = law[LW_PSI_F2]
                         db = law[LW_DF2]
                     else:
-                        db = clock_root(Pb, dfree, br, law, cheb)
+                        db = clock_root(Pb, dfree, Pfree, br, law, cheb)
                     ub, _, _ = _u_and_slope(db, law)
                     wb = math.sqrt(ub / beta)
                 dend = da + Dl * se
@@ -627,6 +690,8 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
                     touch = False
                 elif wa == 0.0:
                     touch = dend > 0.0
+                elif (dend < wb and d_here < wb) or (dend <= 0.0 and d_here <= 0.0):
+                    touch = False  # the profile stays below the free curve's lowest point
                 elif dend >= wb and dend > 0.0:
                     touch = True
                 elif Dl < 0.0:

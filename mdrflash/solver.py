@@ -993,9 +993,11 @@ def _peclet_continuum(ctx, rows, slopes, ms, FN, arr, res, G, Pres, rounds):
                                     res[r:r + 1, 0], Kc[None])
                 for key, v in a1.items():
                     arr[key][r] = v[0]
+                r1[0, 6] += res[r, 6]
                 res[r] = r1[0]
             else:
                 OUT, rr = CT.solve_row(ctx, rows[r], slopes[r], ms[r], FN[r], res[r, 0], Kc)
+                rr[6] += res[r, 6]  # the passes of every round
                 store(OUT, rr)
             Kc_rows[r] = Kc
             return _pointwise_row(res[r]), int(res[r, 8])

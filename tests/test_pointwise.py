@@ -271,3 +271,30 @@ def test_isothermal_states_have_pointwise_temperatures():
                     normal_force=base.normal_force, scheme="continuum", power="dissipated")
         assert abs(c.dT_flash - base.dT_flash) <= 1e-9 * base.dT_flash
         assert abs(c.dT_mean - base.dT_mean) <= 1e-9 * base.dT_mean
+
+
+def test_a_state_where_the_force_falls_with_the_indentation_is_flagged(monkeypatch):
+    """Force control meets the target on a branch with dF_N/dz0 < 0 (the unstable middle
+    branch of a fold of Σf(z0)): the state is returned with status unstable_branch, not
+    converged. The search itself (its Python body) on a constructed S-shaped Σf(z0) whose
+    middle root is where it starts; the same search on the increasing branch converges.
+    (No coupled state of the paper's set-up has shown such a fold: 768 solves over H = -1 .. 2,
+    v̄ = 0.1 .. 10, F̄ = 0.5 .. 50, both powers, every one converged or a runaway.)"""
+    FN = 1.0
+    c = 0.3e-6
+
+    def fake_pass(z, slope, z0, m_, k, t0, Kc, Kf, paper, law, cheb, seg, out, store):
+        x = (z0 - c) / 1e-7
+        return FN * (1.0 + x ** 3 - 0.5 * x), FN * (3 * x * x - 0.5) / 1e-7, 0.0, 0.0, 1.0, \
+            KP.ST_OK, -1, 0, 0
+
+    monkeypatch.setattr(KP, "pointwise_pass", fake_pass)
+    z = np.array([1e-6, 0.0, -1e-6, 0.0])
+    args = (z, z, 0, 1.0, 1.0, np.zeros(4), 0.0, False, None, None, None, FN)
+    res = KP.solve_force_pointwise.py_func(*args, c, 1e-10, 50, None)
+    assert res[7] == int(m.Status.UNSTABLE_BRANCH) and res[2] < 0.0 and res[0] == c
+    res = KP.solve_force_pointwise.py_func(*args, c + 1.5e-7, 1e-10, 50, None)
+    assert res[7] == int(m.Status.CONVERGED) and res[2] > 0.0
+    assert abs(res[1] - FN) <= 1e-10
+    assert m.Status(int(m.Status.UNSTABLE_BRANCH)).label == "unstable_branch"
+    assert not m.usable(m.Status.UNSTABLE_BRANCH, 0.0)
