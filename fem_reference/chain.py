@@ -47,9 +47,10 @@ those of the overlapping contact with the largest overlap (``parts`` lists all o
 with its centre, half-width, Pe, heat, factor and disk temperatures); with ``"merged"`` they
 belong to the merged contact's larger disk.
 
-The FEM maximum at Pe > 0 (``fem_corrected["max_dT"]``) comes from a 3D mesh graded towards
-the circle of the moving peak (:func:`peak_fem`); the rest-corrected maximum of the default
-mesh is kept as ``max_dT_rest_corrected``.
+The FEM maximum at Pe > 0 (``fem_corrected["max_dT"]``) comes from a 3D mesh made for the
+moving peak (:func:`peak_fem`): graded towards its circle for a peak inside the disk, finer and
+ungraded for a peak at the rim (``max_mesh`` says which); the rest-corrected maximum of the
+default mesh is kept as ``max_dT_rest_corrected``.
 
 Like with like: each chain entry also holds the FEM of that chain's *own* contact heat
 (``fem``; the numbers of the state's FEM when the heat is the same to 1e-9, as in an
@@ -91,7 +92,9 @@ __all__ = [
     "parse_contacts",
     "contact_fem",
     "peak_fem",
+    "peak_mesh_options",
     "PEAK_FEM",
+    "RIM_PEAK_FEM",
     "match_contacts",
     "state_crosscheck",
     "peclet_factor_study",
@@ -158,31 +161,89 @@ def contact_fem(contact, peclet: float, conductivity: float, **options):
                       conductivity=conductivity, **options)
 
 
-#: the 3D mesh of the disk maximum at Pe > 0 (:func:`peak_fem`): graded towards the circle of the
-#: moving peak (``fem_reference.mesh.peak_offsets`` in both mesh directions), SuperLU. Measured on
-#: the hottest contact of the paper-scheme H = 0.7 state at Pe = 10 (its peak on a strong cusp of
-#: the moving field): FEM max / semi-analytic peak 0.946, 0.961, 0.972 at base cells 12, 16, 20
-#: (n_phi 15, 20, 25; order 1.2-1.5; Richardson from 16 and 20 with order 1.35: 1.004); the default
-#: ungraded mesh gives 0.77.
+#: the 3D mesh of the disk maximum at Pe > 0 (:func:`peak_fem`) for a peak *inside* the disk (on a
+#: cusp at a step edge): graded towards the circle of the moving peak
+#: (``fem_reference.mesh.peak_offsets`` in both mesh directions), SuperLU. Measured on the hottest
+#: contact of the paper-scheme H = 0.7 state at Pe = 10 (its peak on a strong cusp of the moving
+#: field): FEM max / semi-analytic peak 0.946, 0.961, 0.972 at base cells 12, 16, 20 (n_phi 15, 20,
+#: 25; order 1.2-1.5; Richardson from 16 and 20 with order 1.35: 1.004); the default ungraded mesh
+#: gives 0.77.
 PEAK_FEM = {"base_cells": 16, "n_phi": 20, "solver": "direct"}
+#: the 3D mesh of the disk maximum at Pe > 0 for a peak *at the rim* (heat concentrated in the
+#: contact's outer annulus, e.g. a continuum state's partly touching edge segment, whose heat sits
+#: on its short contact part): no peak grading, twice the cells per quarter turn, the default
+#: ``n_phi = 2 n_nu`` and solver (AMG on these meshes). The rim is the focal circle of the oblate
+#: spheroidal grid, so the grid is already graded towards it (distances to the rim go like the
+#: square of the grid coordinates, the field's ``sqrt`` cusp there is linear in them); the peak
+#: grading on top of that makes the cells at the rim flat against the azimuthal step, and at
+#: Pe > 0 the rim temperature varies along the rim (the peak is off the streaming axis at large
+#: Pe). Measured on the worst contact of the quick report (continuum H = 0, Pe = 9.16, the peak
+#: at the rim at 45°): FEM max / peak 0.851 (graded, base 10, n_phi 13), 0.926 (graded 16/20),
+#: 0.931, 0.947, 0.958, 0.970, 0.977, 0.983 (this mesh at base 16, 20, 24, 32, 40, 48; order
+#: 1.2-1.5, Richardson with order 1.3: 1.002); on 8 more rim peaks of the full report's states
+#: (Pe 0.4-3): 0.985-0.990 at 32 cells (graded 16/20: 0.956-0.978), Richardson 1.000-1.001.
+RIM_PEAK_FEM = {"base_cells": 32, "peak": None}
+#: a moving peak at this radius (units of ``a``) or beyond is at the rim (:data:`RIM_PEAK_FEM`)
+RIM_PEAK_RADIUS = 1.0 - 1e-6
 
 
-def peak_fem(contact, peclet: float, conductivity: float, **options):
-    """FEM of one contact's disk at ``Pe > 0`` on a 3D mesh graded towards its moving peak.
-
-    The radius of the peak is that of :func:`mdrflash.conduction.moving_disk_peak` of the
-    contact's heat (the semi-analytic surface field); the mesh puts the graded lines of
-    :func:`fem_reference.mesh.peak_offsets` around that circle and below the surface, so that the
-    nodal maximum on a cusp converges with order ~1.3 instead of ~0.5. Returns
-    ``(DiskResult, radius)``, the radius in units of ``a``.
-    """
+def _peak_radius(contact, peclet, conductivity) -> float:
+    """Radius [units of ``a``] of the moving peak of the contact's heat (:func:`mdrflash.conduction.moving_disk_peak`)."""
     from mdrflash import conduction
 
     _, pos = conduction.moving_disk_peak(contact.heat, peclet, conductivity, return_position=True)
-    radius = float(min(1.0, math.hypot(*pos)))
-    opts = {**PEAK_FEM, **options}
+    return float(min(1.0, math.hypot(*pos)))
+
+
+def peak_mesh_options(radius: float, base_cells=None, refine=None) -> dict:
+    """Options of :func:`peak_fem`'s solve for a peak at ``radius``, scaled like a cross-check's meshes.
+
+    :data:`PEAK_FEM` for a peak inside the disk, :data:`RIM_PEAK_FEM` for one at the rim
+    (``radius >= RIM_PEAK_RADIUS``). ``base_cells`` (the cross-check's cells per quarter turn
+    at ``refine = 0``; None: the default meshes) scales the cell counts by
+    ``base_cells / PEAK_FEM["base_cells"]``; ``refine`` (None or an integer) is passed on for a
+    graded mesh and folded into the cell count of a rim mesh (at most ``mesh.MAX_N_NU_3D``).
+    """
+    from fem_reference import mesh as fmesh
+
+    scale = 1.0 if base_cells is None else float(base_cells) / PEAK_FEM["base_cells"]
+    if radius >= RIM_PEAK_RADIUS:
+        level = 0 if refine is None else int(refine)
+        cells = RIM_PEAK_FEM["base_cells"] * scale * 2.0 ** (level / 2.0)
+        opts = dict(RIM_PEAK_FEM)
+        opts["base_cells"] = int(min(fmesh.MAX_N_NU_3D, max(4, round(cells))))
+        return opts
+    opts = dict(PEAK_FEM)
+    if base_cells is not None:
+        opts["base_cells"] = int(base_cells)
+        opts["n_phi"] = max(4, int(math.ceil(PEAK_FEM["n_phi"] * scale)))
+    if refine is not None:
+        opts["refine"] = refine
+    return opts
+
+
+def peak_fem(contact, peclet: float, conductivity: float, **options):
+    """FEM of one contact's disk at ``Pe > 0`` on a 3D mesh made for its moving peak.
+
+    The radius of the peak is that of :func:`mdrflash.conduction.moving_disk_peak` of the
+    contact's heat (the semi-analytic surface field). A peak inside the disk (on a cusp at a
+    step edge) gets the mesh :data:`PEAK_FEM`, with the graded lines of
+    :func:`fem_reference.mesh.peak_offsets` around that circle and below the surface, so that
+    the nodal maximum on a cusp converges with order ~1.3 instead of ~0.5; a peak at the rim
+    gets the finer ungraded mesh :data:`RIM_PEAK_FEM` (the grid is graded towards its rim by
+    construction). ``options`` override those of :func:`peak_mesh_options` (passed to
+    :func:`fem_reference.solve.disk`; ``peak=None`` switches the grading off). Returns
+    ``(DiskResult, radius)``, the radius in units of ``a``.
+    """
+    radius = _peak_radius(contact, peclet, conductivity)
+    return _peak_solve(contact, peclet, conductivity, radius, {**peak_mesh_options(radius), **options}), radius
+
+
+def _peak_solve(contact, peclet, conductivity, radius, opts):
+    """The 3D solve of :func:`peak_fem` with the mesh ``opts`` (graded towards ``radius`` unless ``opts`` say ``peak``)."""
+    opts = {"peak": radius if radius < RIM_PEAK_RADIUS else None, **opts}
     return solve.disk("radial-flux", peclet=peclet, radial_flux=contact.heat, radius=contact.half_width,
-                      conductivity=conductivity, method="3d", peak=radius, **opts), radius
+                      conductivity=conductivity, method="3d", **opts)
 
 
 def _fem_model(material) -> str:
@@ -253,29 +314,28 @@ class _FEM:
                 # the same in K at rest and in motion (the cusp belongs to the static part), not in
                 # proportion, so the rest correction of the maximum fails (measured: 0.70 of the
                 # peak at Pe = 10, paper H = 0.7): the maximum comes from a 3D mesh graded towards
-                # the circle of the moving peak instead
+                # the circle of the moving peak instead (or, for a peak at the rim, from a finer
+                # ungraded mesh: the grid is graded towards its rim by construction, RIM_PEAK_FEM)
                 rp, radius = self.solve_peak(contact, pe_eff)
+                mesh = ("finer, ungraded (peak at the rim)" if radius >= RIM_PEAK_RADIUS
+                        else "graded towards the moving peak")
                 corrected.update(max_dT_rest_corrected=corrected["max_dT"], max_dT=float(rp.max_temperature),
-                                 max_mesh="graded towards the moving peak", peak_radius=radius,
+                                 max_mesh=mesh, peak_radius=radius,
                                  peak_mesh_dofs=int(rp.dofs), peak_mesh_seconds=float(rp.seconds))
         return fem, corrected, r
 
-    def peak_options(self):
-        """Options of the peak-graded 3D solve: :data:`PEAK_FEM`, ``base_cells`` from the cross-check's options."""
-        opts = dict(PEAK_FEM)
-        if "base_cells" in self.options:
-            opts["base_cells"] = self.options["base_cells"]
-            opts["n_phi"] = max(4, int(math.ceil(PEAK_FEM["n_phi"] / PEAK_FEM["base_cells"] * opts["base_cells"])))
-        if "refine" in self.options:
-            opts["refine"] = self.options["refine"]
-        return opts
+    def peak_options(self, radius: float) -> dict:
+        """Options of the 3D solve of the moving peak at ``radius``: :func:`peak_mesh_options` with the
+        cross-check's ``base_cells`` and ``refine`` (options given as None are the defaults)."""
+        return peak_mesh_options(radius, self.options.get("base_cells"), self.options.get("refine"))
 
     def solve_peak(self, contact, pe):
-        """The FEM at ``pe`` on a 3D mesh graded towards the radius of the moving peak (:func:`peak_fem`)."""
+        """The FEM at ``pe`` on the 3D mesh of the moving peak (:func:`peak_fem`): ``(DiskResult, radius)``."""
         h = contact.heat
         key = ("peak", h.edges.tobytes(), h.values.tobytes(), float(contact.half_width), float(pe))
         if key not in self._cache:
-            self._cache[key] = peak_fem(contact, pe, self.lam, **self.peak_options())
+            radius = _peak_radius(contact, pe, self.lam)
+            self._cache[key] = (_peak_solve(contact, pe, self.lam, radius, self.peak_options(radius)), radius)
         return self._cache[key]
 
 

@@ -19,13 +19,15 @@ Subcommands::
 ``state`` runs the FEM on the contacts of a saved chain state (:doc:`/model/heat-3d`, physical
 units: temperatures in K): see :func:`fem_reference.chain.state_crosscheck`.
 
-Exit codes: 0 success, 1 solver failure (one line on stderr), 2 bad input
-(one line on stderr, no traceback).
+Exit codes: 0 success, 1 solver failure (one line on stderr), 2 bad input or any other
+error (one line on stderr naming it, never a traceback), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import sys
 import time
@@ -125,8 +127,10 @@ def _run(args) -> dict:
             state = load_state(args.state)  # mdrflash.load_state: ParameterError (a ValueError) -> exit 2
         except (OSError, KeyError) as exc:
             raise ValueError(f"cannot read state file {args.state!r}: {exc}") from None
-        out = state_crosscheck(state, args.diffusivity, contacts=args.contacts, vtu_dir=args.vtu,
-                               refine=args.refine, base_cells=args.base_cells or None)
+        mesh = {"refine": args.refine}
+        if args.base_cells:  # 0 or absent: the default meshes
+            mesh["base_cells"] = args.base_cells
+        out = state_crosscheck(state, args.diffusivity, contacts=args.contacts, vtu_dir=args.vtu, **mesh)
         for name, rec in out["chains"].items():
             if not rec["usable"]:
                 why = rec.get("error") or rec.get("status_message")
@@ -222,14 +226,24 @@ def main(argv=None) -> int:
 
     try:
         out = _run(args)
-    except ValueError as exc:
+        if args.json:
+            text = json.dumps(out, default=float)
+        else:  # formatted in full first: an error leaves no half-printed table
+            buf = io.StringIO()
+            with contextlib.redirect_stdout(buf):
+                _print_human(out)
+            text = buf.getvalue()
+    except ValueError as exc:  # bad input (mdrflash.ParameterError is one)
         return _fail(2, str(exc))
     except SolverError as exc:
         return _fail(1, str(exc))
-    if args.json:
-        print(json.dumps(out, default=float))
-    else:
-        _print_human(out)
+    except KeyboardInterrupt:
+        return _fail(130, "interrupted")
+    except OSError as exc:  # e.g. a --vtu/--png path that cannot be written
+        return _fail(2, f"{exc.strerror or exc}{f': {exc.filename}' if exc.filename else ''}")
+    except Exception as exc:  # noqa: BLE001 - never a traceback: one line naming the error
+        return _fail(2, f"internal error ({type(exc).__name__}): {exc}")
+    sys.stdout.write(text + "\n" if args.json else text)
     return 0
 
 

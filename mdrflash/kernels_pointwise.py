@@ -31,8 +31,8 @@ from numba import njit
 
 from .kernels import ST_MAXIT, ST_NO_TEMPERATURE, ST_OK, ST_THERMAL_JUMP, TINY, _dphi, _phi, _root_contact
 from .kernels_continuum import _next_z0_power, _touchdown, solve_force
-from .pointwise_law import (LW_DF1, LW_DF2, LW_DL2, LW_DSER, LW_FOLDS, LW_HY, LW_NP, LW_PSI_F2,
-                            LW_PSI_L2, LW_THTOP, LW_UF1, LW_UF2, LW_YLO, LW_Z1)
+from .pointwise_law import (LW_DF1, LW_DF2, LW_DL2, LW_DSER, LW_FOLDS, LW_HY, LW_L1, LW_NP,
+                            LW_PSI_F2, LW_PSI_L2, LW_THTOP, LW_UF1, LW_UF2, LW_YLO, LW_Z1)
 from .status import Status
 
 EPS = 2.220446049250313e-16
@@ -78,6 +78,20 @@ def zeta(d, law, cheb):
 def _zeta_series(d, law):
     return 1.0 + d * (law[LW_Z1] + d * (law[LW_Z1 + 1] + d * (
         law[LW_Z1 + 2] + d * (law[LW_Z1 + 3] + d * law[LW_Z1 + 4]))))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _lnphi_series(d, law):
+    """``ln φ(1 + δ)`` below ``δ_s`` (five Taylor terms)."""
+    return d * (law[LW_L1] + d * (law[LW_L1 + 1] + d * (law[LW_L1 + 2] + d * (
+        law[LW_L1 + 3] + d * law[LW_L1 + 4]))))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _exp_small(x):
+    """``exp(x)`` for ``|x| < 1e-2`` (Taylor to x⁶: below 1e-19 relative)."""
+    return 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (
+        1.0 / 120.0 + x * (1.0 / 720.0))))))
 
 
 @njit(cache=True, nogil=True)
@@ -429,6 +443,8 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
     x0 = 1.0 / t0
     e0 = math.exp(-x0)
     d_cold = 1e-17 / (1.0 + abs(law[LW_Z1]))
+    dser = law[LW_DSER]
+    e02 = e0 * e0
     F = 0.0
     dF = 0.0
     Fx = 0.0
@@ -492,8 +508,24 @@ def pointwise_pass(z, slope, z0, m, k, t0, Kc, Kf, paper, law, cheb, seg, out, s
                 # heated free flight over a whole segment below which the profile stays: the
                 # clock advanced by 2/t0
                 Pb = Pfree - 2.0 * x0
-                db = clock_root(Pb, dfree, Pfree, LOWER, law, cheb)
-                wb = math.sqrt(db * _phi(1.0 + db, law) / beta)
+                if dfree < dser:
+                    # below δ_s, in series: δ_b = δ_a e^{-2/t0} exp(ζ_a - ζ_b) (a fixed point
+                    # contracting by |dζ/d ln δ| < 2e-3) and w_b/w_a = e^{-1/t0}
+                    # sqrt(exp(ζ_a - ζ_b) φ_b/φ_a), no libm call
+                    za = _zeta_series(dfree, law)
+                    db = dfree * e02
+                    for _ in range(6):
+                        nxt = dfree * e02 * _exp_small(za - _zeta_series(db, law))
+                        conv = abs(nxt - db) <= 4.0 * EPS * nxt
+                        db = nxt
+                        if conv:
+                            break
+                    wb = wa * e0 * _exp_small(0.5 * (za - _zeta_series(db, law)
+                                                     + _lnphi_series(db, law)
+                                                     - _lnphi_series(dfree, law)))
+                else:
+                    db = clock_root(Pb, dfree, Pfree, LOWER, law, cheb)
+                    wb = math.sqrt(db * _phi(1.0 + db, law) / beta)
                 if (di < wb and da < wb) or (di <= 0.0 and da <= 0.0):
                     ef = 0.5 * (wa * wa - wb * wb)
                     Etot += ef

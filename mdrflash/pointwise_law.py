@@ -36,7 +36,8 @@ LW_PSI_F2 = 24  # Ψ(δ_F2)
 LW_PSI_L2 = 25  # Ψ(δ_L2)
 LW_DSER = 26    # δ_s
 LW_THTOP = 27   # the top of the range where φ falls with θ (θ_hi, or where d ln φ/dθ = 0)
-LW_SIZE = 28
+LW_L1 = 28      # ln φ(1 + δ) = l1 δ + ... + l5 δ⁵ below δ_s
+LW_SIZE = 33
 
 #: nodes per Chebyshev panel, and the tail (its last three coefficients, relative to the
 #: panel's largest) below which a panel width is accepted: the rounding floor of the
@@ -61,6 +62,14 @@ def _dlnphi(theta, vl):
     """``d ln φ/dθ``."""
     alpha, p1, p2 = vl[0], vl[1], vl[2]
     return alpha / theta - p1 * (1.0 + p2) / (theta + p2) ** 2
+
+
+def lnphi_series(vl, order=SERIES_ORDER):
+    """Taylor coefficients ``l_1..l_order`` of ``ln φ(1 + δ)``: ``(-1)^(k+1) (α/k - p1/q^k)``,
+    ``q = 1 + p2``."""
+    alpha, p1, p2 = vl[0], vl[1], vl[2]
+    q = 1.0 + p2
+    return [(-1.0) ** (k + 1) * (alpha / k - p1 / q ** k) for k in range(1, order + 1)]
 
 
 def phi_series(vl, order=SERIES_ORDER):
@@ -213,6 +222,7 @@ def _law_arrays(vl):
     law[LW_Z1:LW_Z1 + 5] = zs[:5]
     law[LW_DSER] = d_s
     law[LW_THTOP] = falling_top(vl)
+    law[LW_L1:LW_L1 + 5] = lnphi_series(vl)[:5]
     fd = folds(vl)
     if fd is not None:
         d1, d2 = fd
