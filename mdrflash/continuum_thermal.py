@@ -51,12 +51,13 @@ def _unpack(ctx, OUT):
     T0 = ctx.material.T0
     pscale = ctx.k / ctx.dt
     with np.errstate(invalid="ignore"):
-        arrays = dict(
+        dT = T0 * OUT[:, :, KP.O_I]
+        arrays = dict(dT_site=dT,
             w=OUT[:, :, KP.O_W].copy(), f=ctx.k * OUT[:, :, KP.O_FK],
             contact=OUT[:, :, KP.O_C] > 0.5, contact_measure=ctx.dx * OUT[:, :, KP.O_L],
             contact_part=ctx.dx * OUT[:, :, KP.O_S1:KP.O_S2 + 1],
             p=pscale * (OUT[:, :, KP.O_PC] + OUT[:, :, KP.O_PF]),
-            contact_heat=pscale * OUT[:, :, KP.O_PC], T=T0 * (1.0 + OUT[:, :, KP.O_I]),
+            contact_heat=pscale * OUT[:, :, KP.O_PC], T=T0 + dT,
             T_contact=T0 * OUT[:, :, KP.O_TC], T_free=T0 * OUT[:, :, KP.O_TF],
             free_jump=OUT[:, :, KP.O_J] > 0.5, grazing_length=ctx.dx * OUT[:, :, KP.O_G])
     return arrays
@@ -139,7 +140,7 @@ def summary(ctx, rows, arrays, theta_max, z0, Kc_rows=None):
     with np.errstate(invalid="ignore", divide="ignore"):
         out[:, 3] = np.where(lsum > 0, np.sqrt((L * dz * dz).sum(axis=1) / lsum) / ctx.dx,
                              np.nan)
-    out[:, 4] = (arrays["T"] - T0).mean(axis=1)
+    out[:, 4] = arrays["dT_site"].mean(axis=1)  # (not T - T0: no rounding of T0 in it)
     out[:, 5] = T0 * (np.asarray(theta_max) - 1.0)
     Kc, _ = couplings(ctx)
     Kc_rows = np.full((nr, n), Kc) if Kc_rows is None else Kc_rows

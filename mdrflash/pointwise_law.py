@@ -132,10 +132,13 @@ def folds(vl):
 def falling_top(vl):
     """The top of the admissible range on which φ falls with θ: the root of
     ``d ln φ/dθ = α/θ - p1 (1 + p2)/(θ + p2)² = 0`` above 1 (activation law: θ = Ũ, where τ
-    starts to rise again), or ``θ_hi`` where there is none below it."""
+    starts to rise again), or ``θ_hi`` where there is none below it (or where φ does not fall
+    at θ = 1: a constant law)."""
     th_hi = vl[4]
     th = np.linspace(1.0, th_hi, 100001)
     g = _dlnphi(th, vl)
+    if not g[0] < 0.0:
+        return float(th_hi)  # φ does not fall at θ = 1 (a constant law): no top below θ_hi
     idx = np.flatnonzero(g[1:] >= 0.0)
     if idx.size == 0:
         return float(th_hi)
@@ -196,9 +199,19 @@ def _zeta_table(vl, y_lo, y_hi, R_lo, panels):
     return _cheb_coefficients(zeta), zeta
 
 
+def admissible(vl):
+    """The law tuple with its admissible top ``θ_hi`` lowered to :func:`falling_top`: with
+    pointwise temperatures a state is admissible only where the viscosity falls with the
+    temperature (activation law: θ < Ũ; above it τ rises again, and a hotter free part would
+    relax more slowly: the free trajectory's convexity and the gap's monotony in θ, which the
+    touchdown and grazing rules use, are lost). Hotter parts are runaways."""
+    vl = tuple(float(v) for v in vl)
+    return vl[:4] + (min(vl[4], falling_top(vl)),) + vl[5:]
+
+
 @functools.lru_cache(maxsize=32)
 def _law_arrays(vl):
-    vl = tuple(float(v) for v in vl)
+    vl = admissible(vl)
     scale = vl[8]
     d_s = 1e-3 / (1.0 + scale)
     y_lo = math.log(d_s)
@@ -252,7 +265,7 @@ def _law_arrays(vl):
 
 def law_arrays(vl):
     """``(law, cheb)`` of the viscosity-law tuple ``vl`` for the pointwise kernels (cached
-    per law; read-only)."""
+    per law; read-only), its admissible range that of :func:`admissible`."""
     return _law_arrays(tuple(float(v) for v in vl))
 
 

@@ -70,7 +70,9 @@ _MESSAGES = {
     Status.ITERATION_LIMIT: "iteration limit reached before the force tolerance",
     Status.INCONSISTENT_CONTACT: "a site has no self-consistent contact state (its contact "
                                  "status flips with its own temperature)",
-    Status.NO_TEMPERATURE: "no positive self-consistent temperature exists",
+    Status.NO_TEMPERATURE: "no positive self-consistent temperature exists (a thermal "
+                           "runaway: some part would be hotter than the viscosity law's "
+                           "admissible range)",
     Status.THERMAL_FORCE_JUMP: "target normal force lies inside a thermal force jump: between "
                                "the returned state and the next one a site's self-consistent "
                                "temperature changes discontinuously (paper scheme: a grazing "

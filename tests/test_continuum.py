@@ -274,11 +274,15 @@ def test_each_row_of_a_thermal_batch_is_that_row_solved_alone():
     shared by the rows) gives every row's state bit for bit as a batch of that row alone."""
     from mdrflash import paper
     Z = paper.profiles(-1.0, 3)
-    kw = dict(vbar=3.98107170553, Fbar=0.5, isothermal=False, scheme="continuum")
+    # (strong heating: ΔT_flash 900-2100 K; at v̄ = 4 these rows are runaways: above ŨT0)
+    kw = dict(vbar=1.0, Fbar=0.5, isothermal=False, scheme="continuum", strict=False)
     batch = m.slide(Z[::-1], paper.DX, paper.material(), **kw)[::-1]
+    assert sum(a.converged for a in batch) >= 2
     for z, a in zip(Z, batch):
         b = m.slide(z, paper.DX, paper.material(), **kw)
-        assert a.converged and a.iterations == b.iterations
+        assert a.status == b.status and a.iterations == b.iterations
+        if not a.converged:
+            continue
         for name in ("w", "f", "p", "T", "tau", "contact", "contact_part"):
             assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
         assert (a.mu, a.indentation, a.dT_flash) == (b.mu, b.indentation, b.dT_flash)

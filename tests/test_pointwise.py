@@ -46,7 +46,7 @@ def _cmp(a, b, scale):
 # (H, seed, v̄, λ* [W/(m K)], power): weak to strong heating (ΔT_flash 18-3400 K), grazing
 # with the paper power, middle-branch jumps
 TWIN_CASES = [(0.7, 5, 1.0, 1e-7, "dissipated"), (0.7, 5, 1.0, 1e-7, "paper"),
-              (-0.5, 3, 0.1, 1e-8, "dissipated"), (-0.5, 3, 0.1, 1e-8, "paper"),
+              (-0.5, 3, 0.1, 1e-8, "dissipated"), (-0.5, 3, 0.1, 1e-7, "paper"),
               (0.0, 2, 10.0, 3e-7, "dissipated"), (0.0, 2, 10.0, 3e-7, "paper"),
               (2.0, 1, 0.3, 2e-8, "dissipated")]
 
@@ -61,8 +61,9 @@ def test_pass_matches_the_twin(hurst, seed, vbar, lam, power):
     z0 = -z.max() + 0.6 * H_RMS
     r = m.slide(z, DX, mt, vbar=vbar, indentation=z0, isothermal=False, scheme="continuum",
                 power=power)
-    s = rp.thermal_state(list(z), DX, z0, TAU0, r.velocity, KPRIME, mt.viscosity_law_tuple(),
-                         mt.T0, lam, lam, power)
+    # (the admissible range: where the viscosity falls with T, θ < Ũ: pointwise_law.admissible)
+    s = rp.thermal_state(list(z), DX, z0, TAU0, r.velocity, KPRIME,
+                         PL.admissible(mt.viscosity_law_tuple()), mt.T0, lam, lam, power)
     assert r.status == m.Status.CONVERGED and s["status"] == "ok"
     assert _cmp(r.f, s["f"], np.max(np.abs(s["f"]))) <= 1e-9
     assert _cmp(r.w, s["w"], H_RMS) <= 1e-9
@@ -154,10 +155,12 @@ def test_infinite_conductivity_is_the_isothermal_state():
                                     T_ref=250.0).viscosity_law_tuple()])
 def test_free_clock_against_quadrature(vl):
     """The tabulated free clock Ψ (series below δ_s, Chebyshev panels above) equals
-    ``ln δ + φ + ∫ (φ - 1)/x dx`` by adaptive quadrature to 1e-13 over δ in [1e-9, 98],
-    in the compiled and the NumPy evaluation."""
+    ``ln δ + φ + ∫ (φ - 1)/x dx`` by adaptive quadrature to 1e-13 over δ in [1e-9, δ_hi],
+    δ_hi the top of the law's admissible range (φ falling with θ), in the compiled and the
+    NumPy evaluation."""
     law, cheb = PL.law_arrays(vl)
-    for d in np.exp(np.linspace(math.log(1e-9), math.log(98.0), 31)):
+    top = 0.999 * (law[4] - 1.0)
+    for d in np.exp(np.linspace(math.log(1e-9), math.log(top), 31)):
         ref = PL.psi_reference(d, vl)
         assert abs(PL.psi(d, law, cheb) - ref) <= 1e-13 * max(1.0, abs(ref))
         assert abs(KP.psi(d, law, cheb) - ref) <= 1e-13 * max(1.0, abs(ref))

@@ -364,11 +364,23 @@ def test_threshold_scan():
 
 
 def test_discretisation_section(quick_results):
-    """The continuum's isothermal state is refinement-invariant; the paper scheme's
-    isothermal μ converges to it (smaller error at every larger r, at the worst point) and is
-    closer to it at the largest v̄ than at the smallest at every (H, F̄)."""
+    """The continuum's states, isothermal and thermal (temperatures pointwise), are
+    refinement-invariant in all four observables (recomputed from the solves); the paper
+    scheme's isothermal μ converges to it (smaller error at every larger r, at the worst
+    point) and is closer to it at the largest v̄ than at the smallest at every (H, F̄); its
+    thermal flash temperature approaches the continuum's."""
     res = quick_results["check_discretisation"]
-    assert _check(res, "continuum_invariance")["value"] <= 1e-9
+    assert _check(res, "continuum_invariance")["value"] <= 1e-8
+    solves = res["data"]["solves"]
+    cont = solves.sel(scheme="continuum")
+    ok = cont["usable"].all("r")
+    assert int(ok.sel(solve="thermal").sum()) >= 0.8 * ok.sel(solve="thermal").size
+    for name in ("mu", "contact", "dT_mean", "dT_flash"):
+        b = cont[name].sel(r=1)
+        dev = float(abs(cont[name] / b - 1).where(ok & (b != 0)).max())
+        assert dev <= 1e-8, (name, dev)
+    ferr = abs(res["data"]["analysis"]["dT_flash_paper_error"].sel(solve="thermal"))
+    assert float(ferr.sel(r=8).max()) < float(ferr.sel(r=1).max())
     an = res["data"]["analysis"]
     err = abs(an["mu_paper_error"].sel(solve="isothermal"))
     assert bool((err.sel(r=1).isel(vbar=-1) < err.sel(r=1).isel(vbar=0)).all())

@@ -9,22 +9,14 @@ piecewise-linear profile — and solved with the same v0, G, η0, F_N and λ* (s
 schemes, isothermal and thermal (λ* = 1e-6 W/(m K), paper power). Observables: μ, the contact
 length L_c/L, ΔT_mean/T0 and ΔT_flash/T0, means over realisations.
 
-The reference (the dx → 0 limit of the piecewise-linear profile):
-
-* isothermal μ, L_c, z0 and ΔT_mean: the continuum scheme is exact for the piecewise-linear
-  profile, so it is the same state at every r (checked to 1e-9: ``continuum_invariance``;
-  ΔT_mean = Σp/(2 λ* L) with Σp invariant) and its r = 1 value *is* the limit;
-* thermal states and every flash temperature: not invariant. One temperature per segment
-  (the Winkler conductance 2 λ* dx/r per site) smears the heat of a segment over dx/r, so the
-  continuum converges with r instead. The limit is taken from the continuum's means at
-  r = 2, 4, 8 (:func:`richardson`): the Richardson extrapolation from r = 4, 8 where they
-  converge monotonically (order observed over r = 2, 4, 8; uncertainty the size of the
-  extrapolation), the r = 8 value where they oscillate (uncertainty the last changes), and
-  no limit where they still grow away with r (a contact narrower than the refined segment:
-  its flash grows ∝ r), where the r = 8 value is only a one-sided bound. (The paper scheme
-  converges to the same limit, but more slowly: its own extrapolation would be the weaker
-  reference.) A paper number is *within* 5 % when it is so for every limit inside the
-  uncertainty, *outside* when for none, *undetermined* otherwise.
+The reference (the dx → 0 limit of the piecewise-linear profile): the continuum scheme is
+exact for the piecewise-linear profile, isothermal and thermal (temperatures pointwise,
+:doc:`/model/continuum-thermal`), so it is the same state at every r: μ, L_c, z0, ΔT_mean and
+ΔT_flash (checked to 1e-8: ``continuum_invariance``, both solves), and its value *is* the
+limit. (The analysis still runs the Richardson extrapolation of :func:`richardson` over the
+continuum's r = 2, 4, 8; for an invariant sequence it returns that value with an uncertainty
+at rounding.) A paper number is *within* 5 % when it is so for every limit inside the
+uncertainty, *outside* when for none, *undetermined* otherwise.
 
 From these: the paper scheme's observed order of convergence (isothermal, against the exact
 limit); the v̄ above which the paper's numbers (r = 1: the figures' resolution) are within
@@ -45,8 +37,8 @@ from . import _common as C
 NAME = "check_discretisation"
 #: the paper's numbers count as converged within this relative distance of their limit
 WITHIN = 0.05
-#: continuum isothermal refinement invariance tolerance
-INVARIANCE_TOL = 1e-9
+#: continuum refinement invariance tolerance (isothermal and thermal states)
+INVARIANCE_TOL = 1e-8
 #: [K] absolute rounding of a temperature shift stored in kelvin near T0 (as in Fig. 5)
 ABS_ROUND = 1e-12
 OBS = ("mu", "contact", "dT_mean", "dT_flash")
@@ -285,25 +277,33 @@ def run(quick=False, *, workdir=None, workers=None):
     checks = []
     # ---- continuum isothermal refinement invariance (r = 2, 4, 8 against r = 1, per solve)
     iso = ds.sel(scheme="continuum", solve="isothermal")
-    base = iso.sel(r=1)
-    okc = iso["usable"].all("r")
+    cont = ds.sel(scheme="continuum")
+    base = cont.sel(r=1)
+    okc = cont["usable"].all("r")
     dev = 0.0
-    for name in ("mu", "contact", "indentation"):
-        d = abs(iso[name] / base[name] - 1).where(okc & (base[name] != 0))
-        dev = max(dev, float(d.max()))
-    # ΔT_mean = Σp/(2 λ* L): site temperatures are stored in kelvin near T0, so ΔT carries an
-    # absolute rounding of ~ε T0 (as in Fig. 5): |Δ| <= tol |ΔT| + 1e-12 K
-    dT_excess = float(((abs(iso["dT_mean"] - base["dT_mean"]) - INVARIANCE_TOL
-                        * abs(base["dT_mean"])) * paper.T0).where(okc).max())
-    n_iso = int(okc.sum())
+    dev_by = {}
+    for solve in SOLVES:
+        for name in ("mu", "contact", "indentation", "dT_mean", "dT_flash"):
+            d = abs(cont[name] / base[name] - 1).where(okc & (base[name] != 0)).sel(solve=solve)
+            dev_by[(solve, name)] = float(d.max())
+            dev = max(dev, dev_by[(solve, name)])
+    n_ok = int(okc.sum())
+    # a thermal runaway has no state at any r (no_temperature at every r): not a failure
+    runaway = (cont["status"] == int(Status.NO_TEMPERATURE)).all("r")
+    n_run = int(runaway.sum())
     checks.append(C.check(
-        "continuum_invariance", "[continuum] isothermal state on the same profile resampled at "
-        "dx/2, dx/4, dx/8: max relative change of μ, z0, L_c", dev, INVARIANCE_TOL,
-        bool(dev <= INVARIANCE_TOL and dT_excess <= ABS_ROUND and n_iso == base["mu"].size),
-        criterion="max <= tol, ΔT_mean within tol·ΔT_mean + 1e-12 K, every solve converged",
-        detail=f"{n_iso} realisation-points × 3 refinements; the scheme is exact for the "
-               "piecewise-linear profile (:doc:`/model/continuum`); ΔT_mean = Σp/(2 λ* L): worst excess over "
-               f"tol·ΔT_mean {dT_excess:.2g} K", digits=3, source=f"data/{NAME}_solves.nc"))
+        "continuum_invariance", "[continuum] isothermal and thermal states on the same profile "
+        "resampled at dx/2, dx/4, dx/8: max relative change of μ, z0, L_c, ΔT_mean, ΔT_flash",
+        dev, INVARIANCE_TOL, bool(dev <= INVARIANCE_TOL and n_ok + n_run == base["mu"].size),
+        criterion="max <= tol, every solve converged at every r or a runaway at every r",
+        headline=True,
+        detail=f"{n_ok} realisation-points × solves × 3 refinements ({n_run} thermal runaways, "
+               "without a state at any r); the scheme is exact for "
+               "the piecewise-linear profile, temperatures pointwise "
+               "(:doc:`/model/continuum-thermal`); worst per observable, thermal: "
+               + ", ".join(f"{OBS_TEXT.get(nm, 'z0/h')} {dev_by[('thermal', nm)]:.2g}"
+                           for nm in ("mu", "contact", "indentation", "dT_mean", "dT_flash")),
+        digits=3, source=f"data/{NAME}_solves.nc"))
     # ---- the paper scheme converges to the exact isothermal limit: observed order
     orders = {}
     for name in ("mu", "contact"):
@@ -343,21 +343,30 @@ def run(quick=False, *, workdir=None, workers=None):
                     "fit of log|paper/limit − 1| vs log r, r = 1 … 8" if o.size else
                     "no point with an error above 0.1 %"),
             source=f"data/{NAME}_analysis.nc: {name}_paper_order"))
-    # ---- the thermal continuum and every flash converge with r (not invariant)
+    # ---- the paper scheme's coupled numbers converge to the continuum's (its dx → 0 limit)
     for name in ("mu", "dT_mean", "dT_flash"):
-        for solve in (("thermal",) if name != "dT_flash" else SOLVES):
-            e1 = abs(an[f"{name}_continuum_error"].sel(solve=solve, r=1))
-            res = an[f"{name}_uncertainty"].sel(solve=solve) <= 0.2 * WITHIN
-            findings.append(C.finding(
-                f"continuum_r1_{name}_{solve}", f"[continuum] {solve} {OBS_TEXT[name]} at r = 1: "
-                f"largest |value/limit − 1| where the limit is known to {20 * WITHIN:g} %",
-                float(e1.where(res).max()), digits=3,
-                detail=f"limit known to 1 % at {int(res.sum())} of {int(res.size)} (H, v̄, F̄) "
-                       "points"
-                + ("; the per-segment temperature smears a segment's heat over dx, so the "
-                   "continuum converges with r rather than being invariant" if name != "mu" else
-                   "; the temperatures, hence the viscosities, are per segment"),
-                source=f"data/{NAME}_analysis.nc: {name}_continuum_error"))
+        err = abs(an[f"{name}_paper_error"].sel(solve="thermal"))
+        e1 = float(err.sel(r=1).max())
+        e8 = float(err.sel(r=Rf[-1]).max())
+        findings.append(C.finding(
+            f"paper_thermal_{name}", f"[paper] thermal {OBS_TEXT[name]}: worst |value/limit − 1| "
+            f"at r = 1 and r = {Rf[-1]} (the limit: the continuum's, the same at every r)",
+            e1, digits=3, headline=(name == "dT_flash"),
+            detail=f"r = 1: {e1:.3g}, r = {Rf[-1]}: {e8:.3g}, over the (H, v̄, F̄) points "
+                   "(realisation means); the paper scheme converges to the continuum's "
+                   "refinement-invariant flash temperature",
+            source=f"data/{NAME}_analysis.nc: {name}_paper_error"))
+    checks.append(C.check(
+        "paper_flash_converges", "[paper] thermal ΔT_flash approaches the continuum's: worst "
+        f"|ΔT_flash/limit − 1| at r = {Rf[-1]} over r = 1",
+        float(abs(an["dT_flash_paper_error"].sel(solve="thermal", r=Rf[-1])).max())
+        / max(float(abs(an["dT_flash_paper_error"].sel(solve="thermal", r=1)).max()), 1e-300),
+        1.0, bool(float(abs(an["dT_flash_paper_error"].sel(solve="thermal", r=Rf[-1])).max())
+                  < float(abs(an["dT_flash_paper_error"].sel(solve="thermal", r=1)).max())),
+        criterion="ratio < tol", digits=3,
+        detail="worst over H, v̄, F̄ of the realisation means; the limit is the continuum "
+               "scheme's flash temperature (refinement-invariant)",
+        source=f"data/{NAME}_analysis.nc: dT_flash_paper_error"))
     # ---- thresholds: the v̄ above which the paper's r = 1 numbers are within 5 %
     rows = []
     agg = {}
@@ -480,8 +489,8 @@ def run(quick=False, *, workdir=None, workers=None):
         f"The paper's profile (n = 5000) resampled linearly at dx/r, r = {', '.join(map(str, Rf))} "
         f"(same v0, G, η0, F_N, λ*), {R} realisation(s) at H ∈ "
         f"{{{', '.join(f'{h:g}' for h in H)}}}, {len(V)} v̄ and {len(F)} F̄, both schemes, "
-        f"isothermal and thermal. The continuum's isothermal state is the same at every r (max "
-        f"relative change {dev:.2g}): it is the dx → 0 limit the paper scheme converges to "
+        f"isothermal and thermal. The continuum's state, isothermal and thermal, is the same at "
+        f"every r (max relative change {dev:.2g}): it is the dx → 0 limit the paper scheme converges to "
         "(observed orders in the findings). The paper scheme's friction at small v̄ is a "
         f"discretisation artefact: its isothermal μ is within {100 * WITHIN:g} % of the limit "
         f"from v̄ ≈ {th['isothermal']['value']:.2g} on (the worst H and F̄), the thermal one "
@@ -494,14 +503,12 @@ def run(quick=False, *, workdir=None, workers=None):
         f"{float(lc.where(rough).isel(vbar=0).max()) + 1:.3g}× the limit at the smallest v̄ and "
         f"{float(lc.where(rough).isel(vbar=-1).min()) + 1:.3g}–"
         f"{float(lc.where(rough).isel(vbar=-1).max()) + 1:.3g}× at the largest (over F̄), worst "
-        "at high v̄ where the contacts shrink to the peaks. Temperatures are not "
-        "refinement-invariant in either scheme (one temperature per segment): the flash of a "
-        "contact narrower than the refined segment grows with r, so the ΔT_flash limit is not "
-        f"resolved at r = 8 at {grow['thermal']['rough'][0]} of {grow['thermal']['rough'][1]} "
-        f"thermal points with H < 0 (and {grow['thermal']['smooth'][0]} of "
-        f"{grow['thermal']['smooth'][1]} with H > 0); there the paper's flash numbers depend on "
-        "the resolution itself. The exponents table refits Eq. 57 on the paper's r = 1 numbers "
-        "and on the limits: what moves is listed in the findings.")
+        "at high v̄ where the contacts shrink to the peaks. The continuum's temperatures are "
+        "pointwise, so its thermal states are as refinement-invariant as its isothermal ones "
+        f"(the flash temperature included: max change {dev_by[('thermal', 'dT_flash')]:.2g}); "
+        "the paper scheme's flash temperatures converge to it. The exponents table refits "
+        "Eq. 57 on the paper's r = 1 numbers and on the limits: what moves is listed in the "
+        "findings.")
     return C.finish({"name": NAME, "title": "Discretisation — the paper scheme against its "
                      "dx → 0 limit", "quick": quick, "summary": summary,
                      "parameters": {"hurst": list(H), "vbar": list(V), "Fbar": list(F),

@@ -2,7 +2,8 @@
 (:doc:`/model/heat-3d`, issue 13).
 
 For real chain states (the paper's set-up, H ∈ {0, 0.7, 2}, v̄ up to 10, F̄ = 5, thermal,
-both schemes) every chosen contact's symmetrised heat line density ``q1 = p_i/dx`` is mapped
+both schemes) every chosen contact's symmetrised heat line density ``q1`` (``p_i/dx`` per site in
+the paper scheme; in the continuum scheme a contact part's own heat over its own length) is mapped
 to the disk flux ``q3`` of the MDR pair and solved by the FEM on the half-space (conductivity
 λ*), :func:`fem_reference.chain.state_crosscheck`:
 
@@ -17,9 +18,13 @@ to the disk flux ``q3`` of the MDR pair and solved by the FEM on the half-space 
   Pe = 0 error (``× T3/FEM(0)``), which removes the shared discretisation error. The chain's
   maximum is its *peak*, the moving disk's maximum of its own contact heat
   (``Contact.moving_peak``; the T3 maximum of its site temperatures, with one mean factor per
-  contact, is shown beside it); the FEM maximum at Pe > 0 comes from a 3D mesh graded towards
-  the circle of that peak (``fem_reference.chain.peak_fem``: the maximum sits on a cusp, where
-  the ungraded mesh is up to 25 % low and the rest correction does not carry over). Re-solves
+  contact, is shown beside it); the FEM maximum at Pe > 0 comes from a 3D mesh made for that
+  peak (``fem_reference.chain.peak_fem``): graded towards its circle when it sits on a cusp
+  inside the disk, where the ungraded mesh is up to 25 % low and the rest correction does not
+  carry over; finer and ungraded when it sits at the rim (heat concentrated in the outer
+  annulus, as on a continuum contact whose edge segment touches over a short part), where the
+  grid is graded towards the rim by construction and the extra grading made the maximum 15 %
+  low at Pe = 9 (quick mesh). Re-solves
   that fail are counted and listed, never dropped silently; their rows carry no Péclet-aware
   numbers.
 
@@ -313,9 +318,10 @@ def run(quick=False, *, workdir=None, workers=None):
                 f"target {MAX_TARGET:.0%})", worst_max, MAX_TARGET, worst_max <= MAX_TARGET, criterion="<= tol",
                 detail="the chain's peak: the moving disk's maximum of the re-solved chain's own contact heat "
                        "(Contact.moving_peak, its peak factor in place of the mean factor); the FEM maximum on a 3D "
-                       "mesh graded towards the circle of the moving peak (fem_reference.chain.peak_fem), whose "
-                       "own mesh error at a cusp is a few per cent (a convergence study of the hardest contact: "
-                       ":doc:`/model/heat-3d`)", digits=3, headline=True, source=f"data/{NAME}_contacts.csv"),
+                       "mesh made for the moving peak (fem_reference.chain.peak_fem: graded towards its circle for a "
+                       "peak on a cusp inside the disk, finer and ungraded for a peak at the rim), whose own mesh "
+                       "error there is a few per cent (convergence studies: :doc:`/model/heat-3d`, "
+                       "fem_reference.chain.PEAK_FEM and RIM_PEAK_FEM)", digits=3, headline=True, source=f"data/{NAME}_contacts.csv"),
         C.check("peclet_max_small_pe", "Péclet-aware chain: worst |peak / FEM max − 1| for Pe <= 0.1",
                 small_max, MAX_TARGET, small_max <= MAX_TARGET, criterion="<= tol",
                 detail="where the maximum hardly moves", digits=3, source=f"data/{NAME}_contacts.csv"),

@@ -148,6 +148,47 @@ def test_moving_disk_mean_default_mesh(pe):
     assert r.mean_temperature == pytest.approx(sp.moving_disk_mean(pe, 1.0), rel=4e-3)  # measured 0.26 %
 
 
+class _Disk:
+    """The attributes of a chain contact that the FEM needs."""
+
+    def __init__(self, heat):
+        self.heat, self.half_width, self.full_ring = heat, heat.radius, False
+
+
+def test_a_peak_at_the_rim_gets_a_finer_ungraded_mesh():
+    # the worst contact of the quick report (continuum H = 0, Pe = 9.16): the heat of the partly touching
+    # edge segments sits on their short contact parts, the outer annulus carries 2.2-2.8x the centre's
+    # q1 and the moving peak sits at the rim, 45° off the streaming axis
+    ct, pe = _Disk(C.StepProfile([0.0, 0.5176, 0.7261, 1.0], [1.0, 2.8, 2.23])), 9.16
+    peak, pos = C.moving_disk_peak(ct.heat, pe, 1.0, return_position=True)
+    assert np.hypot(*pos) == pytest.approx(1.0, abs=1e-12) and pos[1] == pytest.approx(pos[0], rel=1e-6)
+    quick = chain.peak_mesh_options(1.0, base_cells=10)  # the quick report's meshes
+    assert quick == {"base_cells": 20, "peak": None}
+    r, radius = chain.peak_fem(ct, pe, 1.0, **quick)
+    assert radius == 1.0
+    assert 0.93 < r.max_temperature / peak < 1.0  # measured 0.947 (0.970 at the full report's 32 cells)
+    # the graded mesh of the same level is far off there (0.851: the peak grading on top of the grid's own
+    # grading towards its rim, the focal circle, makes the rim cells flat against the azimuthal step)
+    graded = chain.peak_fem(ct, pe, 1.0, **chain.peak_mesh_options(0.5, base_cells=10), peak=1.0)[0]
+    assert graded.max_temperature / peak < 0.87
+    assert r.mean_temperature == pytest.approx(ct.heat.moving_disk_mean(pe, 1.0), rel=0.02)
+
+
+def test_peak_mesh_options_follow_the_cross_checks_meshes():
+    assert chain.peak_mesh_options(0.3) == chain.PEAK_FEM
+    assert chain.peak_mesh_options(1.0) == chain.RIM_PEAK_FEM
+    assert chain.peak_mesh_options(0.3, base_cells=10, refine=1) == {"base_cells": 10, "n_phi": 13,
+                                                                     "solver": "direct", "refine": 1}
+    # a rim mesh folds refine into its cells, at most the 3D meshes' largest
+    assert chain.peak_mesh_options(1.0, base_cells=16, refine=1)["base_cells"] == 45
+    assert chain.peak_mesh_options(1.0, base_cells=24, refine=2)["base_cells"] == M.MAX_N_NU_3D
+    # options given as None (fem-reference state without --base-cells) are the defaults: this crashed with
+    # "unsupported operand type(s) for *: 'float' and 'NoneType'"
+    fem = chain._FEM(MAT, {"refine": 0, "base_cells": None})
+    assert fem.peak_options(0.3) == {**chain.PEAK_FEM, "refine": 0}
+    assert fem.peak_options(1.0) == chain.RIM_PEAK_FEM
+
+
 # --------------------------------------------------------------------------- heat generated at the interface
 
 
