@@ -19,7 +19,7 @@ Per contact, each ``{"mean_dT", "max_dT"}`` [K] of the disk:
     re-solved contact's own heat (``Contact.moving_peak``: the peak factor in place of the mean
     factor), with ``max_dT_mean_factor`` (the ``T3`` maximum of its site temperatures, one mean
     factor per contact) and ``peak_factor`` beside it; plus ``factor``, the re-solved ``peclet_factor`` of the contact
-    (continuum scheme: that of its fully touching segments, see :func:`_factor`),
+    (the mean over its sites, each of which carries it, see :func:`_factor`),
     ``signed_factor``, the shape-aware factor of the contact's signed heat with every segment
     at that factor, and ``factor_rule``, ``"signed"`` or ``"abs(q1)"`` (where the paper power
     makes the heat change sign so much that the chain takes the factor of ``|q1|``;
@@ -442,30 +442,18 @@ def _chain_record(ch: dict, heat) -> dict:
 
 def _factor(res, contact):
     """The contact's Péclet factor in the re-solved chain and its spread over the contact's sites
-    (1 and 0 for Winkler).
+    (1 and 0 for Winkler): the mean of the sites' ``peclet_factor`` and their range.
 
-    Paper scheme: the mean of the sites' ``peclet_factor``. Continuum scheme: a segment whose
-    contact part is ``L_i`` conducts ``1 + (g - 1) w_i``, ``w_i = min(1, L_i/(PARTIAL_RAMP
-    dx))`` (:doc:`/model/heat-3d`), so the contact's ``g`` is recovered per site as
-    ``1 + (g_i - 1)/w_i``; the value is that of the site with the longest contact part and
-    the spread that of the recovered values."""
-    from mdrflash import conduction
-
+    Both schemes give every site of a contact its contact's factor: the paper scheme's contact
+    sites, and the continuum scheme's segments with a contact part (pointwise temperatures,
+    :doc:`/model/continuum-thermal`: a part's own heat over its own length, whatever its length,
+    so there is no ramp of partial segments, ``site_peclet_factors(..., ramp=0)``); the spread is
+    0 up to the fixed point's tolerance unless the chain's contact runs differ from the state's."""
     g = getattr(res, "peclet_factor", None)
     if g is None:
         return 1.0, 0.0
     vals = np.asarray(g, dtype=float)[contact.sites]
-    part = getattr(res, "contact_part", None)
-    if part is None:
-        return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
-    p = np.asarray(part, dtype=float)[contact.sites]
-    length = np.where(np.isfinite(p[:, 0]), p[:, 1] - p[:, 0], 0.0)
-    ok = length > 0.0
-    if not ok.any():
-        return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
-    w = np.minimum(length[ok] / (conduction.PARTIAL_RAMP * res.dx), 1.0)
-    run = 1.0 + (vals[ok] - 1.0) / w
-    return float(run[np.argmax(length[ok])]), float(np.max(run) - np.min(run))
+    return float(np.mean(vals)), float(np.max(vals) - np.min(vals))
 
 
 def _part(contact, res, v0, kappa):

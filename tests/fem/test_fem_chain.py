@@ -293,18 +293,14 @@ def test_state_cli_end_to_end_on_a_saved_state(state_files, tmp_path, scheme):
         assert pa["max_dT"] == pytest.approx(twin.moving_peak(st.velocity, kappa, st.material), rel=1e-12)
         assert pa["max_dT_mean_factor"] == pytest.approx(w["max_dT"], rel=1e-12)
         assert pa["max_dT"] > pa["max_dT_mean_factor"]
-        if scheme == "paper":
-            assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
-            # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
-            assert pa["factor"] == pytest.approx(C.peclet_conductance_factor(pa["peclet"], profile=twin.heat),
-                                                 rel=2e-3)
-        else:  # a segment with contact part L conducts 1 + (g - 1) min(1, L/(ramp dx)) (docs/model/heat-3d.md)
-            part = re.contact_part[twin.sites]
-            length = np.where(np.isfinite(part[:, 0]), part[:, 1] - part[:, 0], 0.0)
-            w = np.minimum(length / (C.PARTIAL_RAMP * re.dx), 1.0)
-            # (to the fixed point's tolerance: the factors are those the state was solved with)
-            np.testing.assert_allclose(re.peclet_factor[twin.sites], 1.0 + (pa["factor"] - 1.0) * w,
-                                       rtol=0, atol=m.solver.PECLET_TOL * np.max(re.peclet_factor) * 10)
+        # every site of the contact carries the contact's factor (continuum: each segment with a contact part,
+        # pointwise temperatures, no ramp of partial segments; to the fixed point's tolerance)
+        np.testing.assert_allclose(re.peclet_factor[twin.sites], pa["factor"], rtol=0,
+                                   atol=m.solver.PECLET_TOL * np.max(re.peclet_factor) * 10)
+        assert pa["factor"] == pytest.approx(float(np.mean(re.peclet_factor[twin.sites])), rel=1e-14)
+        assert pa["factor_spread"] <= m.solver.PECLET_TOL * np.max(re.peclet_factor) * 10
+        # ... and that factor is the shape-aware mean ratio of the contact's own heat (table: 1e-3)
+        assert pa["factor"] == pytest.approx(C.peclet_conductance_factor(pa["peclet"], profile=twin.heat), rel=2e-3)
         # either way the chain's disk mean is the exact moving-disk mean of its own heat (table: 1e-3)
         assert pa["mean_dT"] == pytest.approx(twin.heat.moving_disk_mean(pa["peclet"], st.material.lambda_star),
                                               rel=2e-3)
