@@ -131,7 +131,7 @@ def run_contact() -> dict:
         peak = conduction.moving_disk_peak(contact.heat, pe, mat.lambda_star)
         passed = seconds <= CONTACT_TIME_LIMIT
         ok &= passed
-        rows.append({"peclet": pe, "method": "3d peak-graded", "dofs": rp.dofs, "seconds": seconds,
+        rows.append({"peclet": pe, "method": "3d peak mesh (graded, or ungraded at the rim)", "dofs": rp.dofs, "seconds": seconds,
                      "ratio": seconds / baseline, "passed": passed, "fem_max_over_peak": rp.max_temperature / peak})
         print(f"contact ({contact.sites.size} sites) Pe={pe:<4g} {'3d peak-grad':12s} dofs={rp.dofs:7d} t={seconds:6.2f}s "
               f"= {seconds / baseline:6.1f} x baseline {'PASS' if passed else 'FAIL'} (FEM max / semi-analytic peak "

@@ -180,8 +180,10 @@ PEAK_FEM = {"base_cells": 16, "n_phi": 20, "solver": "direct"}
 #: Pe). Measured on the worst contact of the quick report (continuum H = 0, Pe = 9.16, the peak
 #: at the rim at 45°): FEM max / peak 0.851 (graded, base 10, n_phi 13), 0.926 (graded 16/20),
 #: 0.931, 0.947, 0.958, 0.970, 0.977, 0.983 (this mesh at base 16, 20, 24, 32, 40, 48; order
-#: 1.2-1.5, Richardson with order 1.3: 1.002); on 8 more rim peaks of the full report's states
-#: (Pe 0.4-3): 0.985-0.990 at 32 cells (graded 16/20: 0.956-0.978), Richardson 1.000-1.001.
+#: 1.2-1.5, Richardson with order 1.3: 1.002). Over the 26 rim peaks of the full report's states at
+#: Pe 0.42-10.6: 0.970-0.990 at 32 cells (graded 16/20: 0.937-0.978; Richardson from 40 and 48
+#: cells with order 1.3: 0.997-1.002); at Pe 0.001-0.3 (17 checked): 0.989-1.001 (graded
+#: 0.975-1.002). About 3 s a solve at 32 cells (AMG), 0.6 s at the quick report's 20.
 RIM_PEAK_FEM = {"base_cells": 32, "peak": None}
 #: a moving peak at this radius (units of ``a``) or beyond is at the rim (:data:`RIM_PEAK_FEM`)
 RIM_PEAK_RADIUS = 1.0 - 1e-6
