@@ -19,7 +19,6 @@ import sys
 import time
 from collections import Counter
 
-import numpy as np
 
 from mdrflash import Material, paper, slide
 from mdrflash.io import dumps

@@ -184,6 +184,18 @@ def _cmd_slide(args):
         print(f"wrote {saved}", file=sys.stderr)
     dicts = [dict({k_: getattr(r, k_) for k_ in keys}, status=r.status.label,
                   status_message=r.status_message, provenance=prov) for r in rows]
+    for d, r in zip(dicts, rows):
+        if r.T_contact is not None:
+            # pointwise temperatures (continuum): the hottest part and its segment, the jumps
+            hot = np.fmax(r.T_contact, r.T_free)
+            d["free_jumps"] = r.free_jumps
+            d["hottest_segment"] = (int(np.nanargmax(hot)) if np.any(np.isfinite(hot))
+                                    else None)
+            if args.sites:
+                d["segments"] = {"T": r.T, "T_contact": r.T_contact, "T_free": r.T_free,
+                                 "contact_heat": r.contact_heat,
+                                 "contact_measure": r.contact_measure,
+                                 "free_jump": r.free_jump, "grazing_length": r.grazing_length}
     if thermal_given and args.conductance == "peclet":
         # the contacts' peak on the streaming half-space (docs/model/heat-3d.md "The peak of a contact")
         from .conduction import flash_peak
@@ -315,6 +327,10 @@ def build_parser():
     s.add_argument("--save", metavar="STATE.npz", help="write the state (site arrays, inputs, "
                    "material, provenance) for mdrflash.load_state / fem-reference state")
     s.add_argument("--json", action="store_true", help="print one JSON object (list for 2-D)")
+    s.add_argument("--sites", action="store_true",
+                   help="with --json and --scheme continuum: also the per-segment arrays (mean, "
+                        "contact-part and free-part temperatures [K], contact heat [W], contact "
+                        "measure and grazing length [m], free jumps) under 'segments'")
     s.set_defaults(func=_cmd_slide)
 
     s = sub.add_parser("demo", help="slide over one profile at a few (vbar, Fbar) and print a table")

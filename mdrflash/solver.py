@@ -210,7 +210,8 @@ class SlideResult:
         if thermal or (thermal is None and self.T is not None):
             keys += list(self.THERMAL_KEYS)
         keys += [k for k in ("converged", "n_clipped", "contact_length", "energy_residual",
-                             "released_power", "scheme", "iterations") if k not in keys]
+                             "released_power", "scheme", "iterations", "free_jumps")
+                 if k not in keys]
         out = {"status": Status(self.status).label, "status_message": self.status_message}
         for key in keys:
             v = getattr(self, key)

@@ -301,3 +301,28 @@ def test_a_state_where_the_force_falls_with_the_indentation_is_flagged(monkeypat
     assert abs(res[1] - FN) <= 1e-10
     assert m.Status(int(m.Status.UNSTABLE_BRANCH)).label == "unstable_branch"
     assert not m.usable(m.Status.UNSTABLE_BRANCH, 0.0)
+
+
+def test_cli_json_carries_the_segments_temperatures(tmp_path, capsys):
+    """``mdrflash slide --scheme continuum --json --sites``: the per-segment temperatures of
+    the result (T, T_contact, T_free) and the hottest segment, the same numbers as slide's;
+    the saved state carries them too."""
+    import json
+    from mdrflash.cli import main
+    z = m.self_affine_profile(256, DX, H_RMS, 0.7, seed=2)
+    np.save(tmp_path / "z.npy", z)
+    state = tmp_path / "s.npz"
+    assert main(["slide", "--profile", str(tmp_path / "z.npy"), "--dx", str(DX),
+                 "--shear-modulus", "1e6", "--viscosity", "1e4", "--vbar", "1", "--Fbar", "5",
+                 "--lambda-star", "1e-7", "--scheme", "continuum", "--power", "dissipated",
+                 "--json", "--sites", "--save", str(state)]) in (0, None)
+    d = json.loads(capsys.readouterr().out)
+    r = m.slide(z, DX, mat(1e-7), vbar=1.0, Fbar=5.0, isothermal=False, scheme="continuum",
+                power="dissipated")
+    tc = np.array([np.nan if v is None else v for v in d["segments"]["T_contact"]])
+    assert np.array_equal(tc, r.T_contact, equal_nan=True)
+    assert d["hottest_segment"] == int(np.nanargmax(np.fmax(r.T_contact, r.T_free)))
+    assert d["dT_flash"] == pytest.approx(r.dT_flash, rel=1e-14)
+    back = m.load_state(state)
+    assert np.array_equal(back.T_free, r.T_free, equal_nan=True)
+    assert np.array_equal(back.free_jump, r.free_jump)

@@ -276,7 +276,6 @@ def run(quick=False, *, workdir=None, workers=None):
     V = np.asarray(V)
     checks = []
     # ---- continuum isothermal refinement invariance (r = 2, 4, 8 against r = 1, per solve)
-    iso = ds.sel(scheme="continuum", solve="isothermal")
     cont = ds.sel(scheme="continuum")
     base = cont.sel(r=1)
     okc = cont["usable"].all("r")

@@ -169,8 +169,8 @@ def run(quick=False, *, workdir=None, workers=None):
                 "potential (relative to its maximum)", dev_axis, ANALYTIC_TOL, dev_axis <= ANALYTIC_TOL,
                 criterion="<= tol", detail="fem_reference.subsurface.insulated_uniform_axis_temperature; finest level",
                 digits=3),
-        C.check("parallel_ratio_grows_with_depth", f"λ_r = 10 λ_e: smallest increase of the ratio to the parallel "
-                f"law between successive depths", float(np.min(monotone)), 0.0, bool(np.all(monotone > 0)),
+        C.check("parallel_ratio_grows_with_depth", "λ_r = 10 λ_e: smallest increase of the ratio to the parallel "
+                "law between successive depths", float(np.min(monotone)), 0.0, bool(np.all(monotone > 0)),
                 criterion="> tol", detail="heat released deeper has a longer path to the conducting wall",
                 digits=3, source=f"data/{NAME}_table.csv"),
         C.check("two_limit_identity", "Every finite λ_r is the conductivity-weighted mean of the insulating "
