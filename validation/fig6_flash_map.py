@@ -77,7 +77,11 @@ def _scheme_part(quick, scheme, workdir, workers):
                          "at H = 0.7",
                   digits=3, source=f"data/{NAME}_map{sfx}.nc: flash_mean"),
         C.finding(f"flash_max_reliable{sfx}", f"{tg}largest mean ΔT_flash/T0 where ≤ 10 % of "
-                  "the realisations are excluded", float(np.nanmax(reliable.values)),
+                  "the realisations are excluded"
+                  + (", refinement-converged (pointwise temperatures: the same at every dx, "
+                     "the Discretisation section)" if scheme == "continuum" else
+                     ", at the paper's resolution (it moves with dx: the Discretisation "
+                     "section)"), float(np.nanmax(reliable.values)),
                   detail=f"at v̄ = {wr['vbar']:g}, F̄ = {wr['Fbar']:g}; the paper: up to "
                          f"{PAPER_MAX_FLASH:g} at H = 0.7", digits=3, headline=True,
                   source=f"data/{NAME}_map{sfx}.nc: flash_mean, failed_fraction"),
