@@ -472,7 +472,7 @@ def _pieces(state):
         g = getattr(state, "peclet_factor", None)
         lam_c = state.material.contact_conductivity(1.0 if g is None else np.asarray(g))
         dTc = q1 / (2.0 * lam_c) if state.material.lambda_star is not None else np.zeros(n)
-        cont = (lo[has], hi[has], q1[has], np.broadcast_to(dTc, (n,))[has], i[has])
+        cont = (lo[has], hi[has], q1[has], dTc[has], i[has])
         free = ((i + 0.5) * dx, p - pc)
     elif scheme == "paper":
         cont = ((i[contact] - 0.5) * dx, (i[contact] + 0.5) * dx, p[contact] / dx, dT[contact], i[contact])

@@ -141,6 +141,22 @@ def _branch_range(br, law):
     return law[LW_DF2], top
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _log_newton_step(y, g, dg, ylo, yhi):
+    """One step of the bracketed Newton iterations in ``y = ln δ`` (:func:`free_root`,
+    :func:`clock_root`; ``g`` increasing in ``y``): the bracket narrowed by the sign of ``g``,
+    the Newton step where it stays inside, else bisection. Returns ``(next, ylo, yhi,
+    converged)``, converged at a step of at most 4 ε."""
+    if g < 0.0:
+        ylo = y
+    else:
+        yhi = y
+    nxt = y - g / dg if dg > 0.0 else np.nan
+    if not (nxt > ylo and nxt < yhi):
+        nxt = 0.5 * (ylo + yhi)
+    return nxt, ylo, yhi, abs(nxt - y) <= 4.0 * EPS * max(1.0, abs(y))
+
+
 @njit(cache=True, nogil=True)
 def free_root(u, br, law):
     """The root ``δ`` of ``δ φ(1 + δ) = u`` on branch ``br`` (LOWER or UPPER), by Newton's
@@ -166,19 +182,9 @@ def free_root(u, br, law):
     for _ in range(ROOT_MAXIT):
         d = math.exp(y)
         uu, du, _ = _u_and_slope(d, law)
-        g = math.log(uu) - lu
-        if g < 0.0:
-            ylo = y
-        else:
-            hi_y = y
-            yhi = hi_y
-        dg = du / uu
-        nxt = y - g / dg if dg > 0.0 else np.nan
-        if not (nxt > ylo and nxt < yhi):
-            nxt = 0.5 * (ylo + yhi)
-        if abs(nxt - y) <= 4.0 * EPS * max(1.0, abs(y)):
-            return math.exp(nxt)
-        y = nxt
+        y, ylo, yhi, conv = _log_newton_step(y, math.log(uu) - lu, du / uu, ylo, yhi)
+        if conv:
+            return math.exp(y)
     return math.exp(y)
 
 
@@ -258,18 +264,11 @@ def clock_root(P, d0, P0, br, law, cheb):
     for _ in range(ROOT_MAXIT):
         d = math.exp(y)
         g = y + (_zeta_table(y, law, cheb) if d >= law[LW_DSER] else _zeta_series(d, law)) - P
-        if g < 0.0:
-            ylo = y
-        else:
-            yhi = y
-        _, du, ph = _u_and_slope(d, law)
-        dg = du / d  # u'(δ) = (du/d ln δ)/δ
-        nxt = y - g / dg if dg > 0.0 else np.nan
-        if not (nxt > ylo and nxt < yhi):
-            nxt = 0.5 * (ylo + yhi)
-        if abs(nxt - y) <= 4.0 * EPS * max(1.0, abs(y)):
-            return math.exp(nxt)
-        y = nxt
+        _, du, _ = _u_and_slope(d, law)
+        # dΨ/d ln δ = u'(δ) = (du/d ln δ)/δ
+        y, ylo, yhi, conv = _log_newton_step(y, g, du / d, ylo, yhi)
+        if conv:
+            return math.exp(y)
     return math.exp(y)
 
 

@@ -49,8 +49,9 @@ PECLET_STALL = 8
 #: through contact configurations); False keeps them going until the stall rules
 PECLET_RETURNS = True
 #: solve force-controlled Péclet-aware coupled rows with the compiled fixed point
-#: (:func:`mdrflash.kernels_peclet.peclet_rows_paper` / ``peclet_rows_continuum``); False runs
-#: the plain-Python loop :func:`_peclet_loop` (the reference the tests compare it with)
+#: (:func:`mdrflash.kernels_peclet.peclet_rows_paper`, paper scheme; the continuum scheme's
+#: rows always take the loop); False runs the plain-Python loop :func:`_peclet_loop` (the
+#: reference the tests compare it with)
 PECLET_COMPILED = True
 
 
@@ -666,16 +667,15 @@ def _site_factors(ctx, contact, p, part, ramp=None):
 def _peclet_loop(ctx, resolve, heat, contact, part, out_row, bad, g_start):
     """Fixed point of the Péclet-aware conductance for one coupled row, in plain Python with
     a force-controlled re-solve every round: the reference of the compiled fixed point
-    (:func:`mdrflash.kernels_peclet.peclet_rows_paper`, ``peclet_rows_continuum``, which
-    force-controlled rows use; ``PECLET_COMPILED = False`` selects this one) and the solver
-    of rows at a given indentation.
+    (:func:`mdrflash.kernels_peclet.peclet_rows_paper`, which the paper scheme's
+    force-controlled rows use; ``PECLET_COMPILED = False`` selects this one), the solver of
+    the continuum scheme's rows (:func:`_peclet_continuum`) and of rows at a given
+    indentation.
 
     ``heat(g)`` gives the site powers [W] of the current state (solved with factors ``g``),
     ``contact``/``part()`` its contacts, ``resolve(Kc, out_row)`` re-solves the row with the
     per-site couplings ``Kc`` from the current state; ``out_row`` is the state solved with
-    ``g_start`` (continuum scheme: the factors of the row's isothermal state,
-    :func:`_site_factors`, measured 5-20 % fewer passes than from the Winkler state; paper
-    scheme: all 1, the Winkler state). Iterates, with Anderson mixing over the
+    ``g_start`` (all 1: the Winkler state, for both schemes). Iterates, with Anderson mixing over the
     last :data:`PECLET_DEPTH` iterates (:func:`_anderson_step`), until the factors of the
     state it produced equal (to :data:`PECLET_TOL`) those it was solved with. Returns
     ``(out_row, bad, g, residual)``: ``residual = max |G(g) - g|/max G(g)`` of the returned
